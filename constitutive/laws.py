@@ -1,0 +1,211 @@
+"""The effective-friction laws: three-time-scale mu(I, Wi) and mu(J, Wi), and their references.
+
+Equation labels are those of the paper (Coquand, Kranz & Sperl, "Granular rheology: a tale of
+three time scales"). All functions are vectorized; the dimensionless inputs are >= 0 and may be
+``inf`` (``Wi = inf`` when Gamma = 0; ``I = inf`` at zero pressure).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from constitutive import _checks as chk
+
+Float = float | np.ndarray
+
+
+def _coupling(x: np.ndarray, x0: float | np.ndarray) -> np.ndarray:
+    """``1/(1 + x0/x)`` with its limits: 0 at ``x = 0``, 1 at ``x = inf`` (x0 > 0)."""
+    with np.errstate(divide="ignore"):
+        return 1.0 / (1.0 + x0 / x)
+
+
+def _relaxation(Wi: np.ndarray, M: float | np.ndarray) -> np.ndarray:
+    """``1/(1 + M/Wi)``: 1 for ``M = 0`` or ``Wi = inf``, 0 at ``Wi = 0`` when ``M > 0``."""
+    M = np.asarray(M, dtype=float)
+    if M.ndim == 0:
+        if M == 0.0:
+            return np.ones_like(Wi)
+        with np.errstate(divide="ignore"):
+            return 1.0 / (1.0 + M / Wi)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(M == 0.0, 1.0, 1.0 / (1.0 + M / Wi))
+
+
+def _check_frictions(mu1: ArrayLike, mu2: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    m1 = chk.nonnegative("mu1", mu1)
+    m2 = chk.finite("mu2", mu2)
+    bad = m2 < m1
+    if np.any(bad):
+        raise ValueError(
+            f"mu2 must be >= mu1 (delta_D >= delta_S), got mu1={np.broadcast_to(m1, bad.shape)[bad].flat[0]!r}, "
+            f"mu2={np.broadcast_to(m2, bad.shape)[bad].flat[0]!r}"
+        )
+    return m1, m2
+
+
+def mu_I(I: ArrayLike, mu1: float, mu2: float, I0: float) -> Float:
+    """The mu(I) law of Jop, Forterre & Pouliquen (Nature 441, 727, 2006), eqmui.
+
+    ``mu(I) = mu1 + (mu2 - mu1)/(1 + I0/I)``: ``mu1`` at I -> 0, ``mu2`` at I -> inf.
+    """
+    ii = chk.nonnegative("I", I)
+    m1, m2 = _check_frictions(mu1, mu2)
+    i0 = chk.positive("I0", I0)
+    return chk.scalar_or_array(m1 + (m2 - m1) * _coupling(ii, i0))
+
+
+def mu_I_Wi(I: ArrayLike, Wi: ArrayLike, mu1: float, mu2: float, I0: float, M: float) -> Float:
+    """Three-time-scale friction of dry grains, eqmu3.
+
+    ``mu(I, Wi) = mu1/(1 + M/Wi) + (mu2 - mu1)/(1 + I0/I)``. ``Wi = inf`` (Gamma = 0) reduces it
+    exactly to :func:`mu_I`; at ``Wi -> 0`` the yield term vanishes (Newtonian regime, mu -> 0 with I).
+    """
+    ii = chk.nonnegative("I", I)
+    wi = chk.nonnegative("Wi", Wi)
+    m1, m2 = _check_frictions(mu1, mu2)
+    i0 = chk.positive("I0", I0)
+    mm = chk.nonnegative("M", M)
+    return chk.scalar_or_array(m1 * _relaxation(wi, mm) + (m2 - m1) * _coupling(ii, i0))
+
+
+def mu_J_Wi(J: ArrayLike, Wi: ArrayLike, mu1: float, mu2: float, J0: float, M: float) -> Float:
+    """Three-time-scale friction of a granular suspension, eqReferee.
+
+    ``mu(J, Wi) = mu1/(1 + M/Wi) + (mu2 - mu1)/(1 + J0/J)``; ``Wi = inf`` gives the collisional
+    part of the Boyer-Guazzelli-Pouliquen law, eqmuGran.
+    """
+    jj = chk.nonnegative("J", J)
+    wi = chk.nonnegative("Wi", Wi)
+    m1, m2 = _check_frictions(mu1, mu2)
+    j0 = chk.positive("J0", J0)
+    mm = chk.nonnegative("M", M)
+    return chk.scalar_or_array(m1 * _relaxation(wi, mm) + (m2 - m1) * _coupling(jj, j0))
+
+
+def mu_two_term(
+    Pe: ArrayLike, Wi: ArrayLike, M1a: float, M2a: float, M1b: float, M2b: float
+) -> Float:
+    """General two-term friction, eqmu2: ``mu = M1a/(1 + M2a/Pe) + M1b/(1 + M2b/Wi)``.
+
+    The short-time (collisional, Pe) and long-time (structural, Wi) contributions mu^(1), mu^(2).
+    Identification with eqmu3 in the Bagnold regime: ``M1a = mu2 - mu1``, ``M1b = mu1``,
+    ``I0 = M2a * I/Pe``, ``M = M2b``.
+    """
+    pe = chk.nonnegative("Pe", Pe)
+    wi = chk.nonnegative("Wi", Wi)
+    a1 = chk.nonnegative("M1a", M1a)
+    a2 = chk.positive("M2a", M2a)
+    b1 = chk.nonnegative("M1b", M1b)
+    b2 = chk.nonnegative("M2b", M2b)
+    return chk.scalar_or_array(a1 * _coupling(pe, a2) + b1 * _relaxation(wi, b2))
+
+
+def mu_J_boyer(J: ArrayLike, mu1: float, mu2: float, J0: float, phi_m: float) -> Float:
+    """The full mu(J) law of Boyer, Guazzelli & Pouliquen (PRL 107, 188301, 2011), eqmuS.
+
+    ``mu = mu1 + (mu2 - mu1)/(1 + J0/J) + J + (5/2) phi_m sqrt(J)``: the collisional part plus the
+    hydrodynamic part ``mu^h``, tailored to Einstein's viscosity at low packing fraction.
+    """
+    jj = chk.nonnegative("J", J)
+    m1, m2 = _check_frictions(mu1, mu2)
+    j0 = chk.positive("J0", J0)
+    pm = chk.packing_fraction("phi_m", phi_m)
+    return chk.scalar_or_array(m1 + (m2 - m1) * _coupling(jj, j0) + jj + 2.5 * pm * np.sqrt(jj))
+
+
+def phi_J_boyer(J: ArrayLike, phi_m: float) -> Float:
+    """Packing fraction of Boyer et al. (2011): ``phi(J) = phi_m / (1 + sqrt(J))``."""
+    jj = chk.nonnegative("J", J)
+    pm = chk.packing_fraction("phi_m", phi_m)
+    return chk.scalar_or_array(pm / (1.0 + np.sqrt(jj)))
+
+
+def number_for_mu(
+    mu: ArrayLike,
+    mu1: float,
+    mu2: float,
+    x0: float,
+    M: float = 0.0,
+    wi_per_x: float = np.inf,
+) -> Float:
+    """Invert eqmu3/eqReferee: the inertial (or viscous) number x at which the law reaches ``mu``.
+
+    At fixed pressure (and grain or fluid properties) the Weissenberg number is proportional to
+    the inertial number, ``Wi = wi_per_x * x`` (``wi_per_x = inf`` when Gamma = 0). The law then
+    reads ``mu = mu1 c x/(c x + M) + (mu2 - mu1) x/(x + x0)`` with ``c = wi_per_x``, increasing from
+    ``mu1 * [M = 0]`` at x = 0 to ``mu2`` at x -> inf; its inverse is the positive root of a
+    quadratic, taken here in the cancellation-free form.
+
+    Returns 0 where ``mu`` is at or below the yield value (``mu1`` for Gamma = 0; 0 otherwise) and
+    ``inf`` where ``mu >= mu2`` (no steady state: the flow accelerates). Values of ``mu`` below the
+    yield value are not clipped silently: they are returned as 0 because the law's stress is
+    set-valued there (a static state carries any ``|mu| <= mu1``).
+    """
+    target = chk.finite("mu", mu)
+    m1, m2 = _check_frictions(mu1, mu2)
+    a0 = chk.positive("x0", x0)
+    mm = chk.nonnegative("M", M)
+    c = chk.nonnegative("wi_per_x", wi_per_x)
+    dm = m2 - m1
+    yield_mu = np.where((mm == 0.0) | np.isinf(c), m1, 0.0)
+    out = np.empty(np.broadcast(target, m1, m2, a0, mm, c).shape)
+    target, m1, m2, a0, mm, c, dm, yield_mu = np.broadcast_arrays(
+        target, m1, m2, a0, mm, c, dm, yield_mu
+    )
+    below = target <= yield_mu
+    above = target >= m2
+    out[below] = 0.0
+    out[above] = np.inf
+    mid = ~(below | above)
+    # Gamma = 0 (or M = 0): closed form of mu(I).
+    plain = mid & ((mm == 0.0) | np.isinf(c))
+    a = target[plain] - m1[plain]
+    out[plain] = a0[plain] * a / (dm[plain] - a)
+    # General case: c (mu - mu2) x^2 + [mu (c x0 + M) - mu1 c x0 - dm M] x + mu M x0 = 0.
+    gen = mid & ~plain
+    if np.any(gen):
+        t, cc, x00, m, d, mu1g = target[gen], c[gen], a0[gen], mm[gen], dm[gen], m1[gen]
+        A = cc * (t - m2[gen])  # < 0
+        B = t * (cc * x00 + m) - mu1g * cc * x00 - d * m
+        C = t * m * x00  # > 0
+        q = -0.5 * (B + np.copysign(np.sqrt(B * B - 4.0 * A * C), B))
+        r1, r2 = q / A, C / q
+        out[gen] = np.where(r1 > 0.0, r1, r2)
+    return chk.scalar_or_array(out)
+
+
+def friction_angles_deg(mu1: float, mu2: float) -> tuple[float, float]:
+    """The Savage-Hutter friction angles of appendix C: ``delta_S = atan(mu1)``, ``delta_D = atan(mu2)``.
+
+    Returned in degrees. On a slope zeta a layer stops below delta_S, flows steadily between the
+    two and accelerates above delta_D (for Gamma = 0).
+    """
+    m1, m2 = _check_frictions(mu1, mu2)
+    return float(np.degrees(np.arctan(m1))), float(np.degrees(np.arctan(m2)))
+
+
+def mu_savage_hutter(shear_rate: ArrayLike, mu1: float, mu2: float, alpha: float) -> Float:
+    """Savage & Hutter's rate-dependent friction in the paper's form, eqSH2 (first line).
+
+    ``mu = mu1/(1 + alpha gdot^2) + mu2/(1 + 1/(alpha gdot^2))`` with ``alpha = f1/P0`` [s^2].
+    """
+    g = chk.nonnegative("shear_rate", shear_rate)
+    m1, m2 = _check_frictions(mu1, mu2)
+    a = chk.positive("alpha", alpha)
+    x = a * g * g
+    return chk.scalar_or_array(m1 / (1.0 + x) + m2 * _coupling(x, 1.0))
+
+
+def mu_savage_hutter_ratio(
+    shear_rate: ArrayLike, P0: float, tan_delta_S: float, f1: float, f2: float
+) -> Float:
+    """Savage & Hutter (1989) in its original ratio form, eqSH:
+    ``mu = (P0 tan(delta_S) + f2 gdot^2) / (P0 + f1 gdot^2)``."""
+    g = chk.nonnegative("shear_rate", shear_rate)
+    p0 = chk.positive("P0", P0)
+    t = chk.nonnegative("tan_delta_S", tan_delta_S)
+    a = chk.positive("f1", f1)
+    b = chk.nonnegative("f2", f2)
+    return chk.scalar_or_array((p0 * t + b * g * g) / (p0 + a * g * g))

@@ -1,0 +1,152 @@
+"""Evaluate a parameter set in SI units: friction, stress, viscosity and the numbers of a state.
+
+This is the one place where a :class:`~constitutive.params.LawParameters` meets a shear rate and a
+pressure; the FMU, the command line and the flow solvers all call :func:`evaluate`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from constitutive import _checks as chk
+from constitutive import laws, numbers
+from constitutive.params import LawParameters
+from constitutive.regimes import Regime, regime_of_state
+
+
+@dataclass(frozen=True)
+class LawState:
+    """The law at given shear rate(s) and pressure(s); arrays or floats, SI units."""
+
+    mu: float | np.ndarray  #: effective friction sigma/P [-]
+    shear_stress: float | np.ndarray  #: tau = mu P [Pa]
+    effective_viscosity: float | np.ndarray  #: mu P/gdot [Pa s] (its gdot -> 0 limit at gdot = 0)
+    inertial_number: float | np.ndarray  #: I [-]
+    viscous_number: float | np.ndarray  #: J [-]
+    weissenberg_number: float | np.ndarray  #: Wi [-]
+
+
+def friction(params: LawParameters, x: ArrayLike, Wi: ArrayLike) -> float | np.ndarray:
+    """mu of the law at inertial (dry) or viscous (suspension) number ``x`` and Weissenberg ``Wi``."""
+    if params.law == "dry":
+        return laws.mu_I_Wi(x, Wi, params.mu1, params.mu2, params.I0, params.M)
+    return laws.mu_J_Wi(x, Wi, params.mu1, params.mu2, params.J0, params.M)
+
+
+def short_time(
+    params: LawParameters, pressure: ArrayLike, fluid_viscosity: ArrayLike | None = None
+) -> np.ndarray:
+    """The short time scale of the law [s]: ``t_ff = d sqrt(rho_p/P)`` (dry) or ``t_eta = eta_f/P``.
+
+    ``x = gdot * short_time`` is I or J; at zero pressure it is inf.
+    """
+    p = chk.nonnegative("pressure", pressure)
+    with np.errstate(divide="ignore"):
+        if params.law == "dry":
+            return params.grain_diameter * np.sqrt(params.grain_density / p)
+        eta = chk.nonnegative(
+            "fluid_viscosity", params.fluid_viscosity if fluid_viscosity is None else fluid_viscosity
+        )
+        return np.where(eta == 0.0, 0.0, eta / p)
+
+
+def evaluate(
+    params: LawParameters,
+    shear_rate: ArrayLike,
+    pressure: ArrayLike,
+    fluid_viscosity: ArrayLike | None = None,
+) -> LawState:
+    """The law of ``params`` at ``shear_rate`` [1/s] >= 0 and ``pressure`` [Pa] >= 0.
+
+    ``fluid_viscosity`` [Pa s] defaults to ``params.fluid_viscosity``; it sets J (used by the
+    suspension law; reported for both). Limits: at ``gdot = 0`` the stress is the law's value
+    ``mu(0) P`` (the yield stress ``mu1 P`` when Gamma = 0, 0 otherwise) and the effective
+    viscosity its ``gdot -> 0`` limit (inf with a yield stress, the Newtonian viscosity
+    ``P (mu1/(M Gamma) + (mu2 - mu1) t_s/x0)`` otherwise); at ``P = 0`` the stress is 0.
+    """
+    g = chk.nonnegative("shear_rate", shear_rate)
+    p = chk.nonnegative("pressure", pressure)
+    eta = chk.nonnegative(
+        "fluid_viscosity", params.fluid_viscosity if fluid_viscosity is None else fluid_viscosity
+    )
+    I = np.asarray(numbers.inertial_number(g, p, params.grain_diameter, params.grain_density))
+    J = np.asarray(numbers.viscous_number(g, p, eta))
+    Wi = np.asarray(numbers.weissenberg_number(g, params.Gamma))
+    x = I if params.law == "dry" else J
+    mu = np.asarray(friction(params, x, Wi))
+    tau = mu * p
+    with np.errstate(divide="ignore", invalid="ignore"):
+        visc = np.where(g > 0.0, tau / np.where(g > 0.0, g, 1.0), 0.0)
+    at_rest = g == 0.0
+    if np.any(at_rest):
+        visc = np.where(at_rest, zero_rate_viscosity(params, p, eta), visc)
+    return LawState(
+        mu=chk.scalar_or_array(mu),
+        shear_stress=chk.scalar_or_array(tau),
+        effective_viscosity=chk.scalar_or_array(visc),
+        inertial_number=chk.scalar_or_array(I),
+        viscous_number=chk.scalar_or_array(J),
+        weissenberg_number=chk.scalar_or_array(Wi),
+    )
+
+
+def zero_rate_viscosity(
+    params: LawParameters, pressure: ArrayLike, fluid_viscosity: ArrayLike | None = None
+) -> float | np.ndarray:
+    """``lim_{gdot -> 0} mu P/gdot`` [Pa s]: inf with a yield stress, else the Newtonian viscosity.
+
+    For Gamma > 0 and M > 0: ``mu ~ mu1 gdot/(M Gamma) + (mu2 - mu1) gdot t_s/x0`` (eqmu3 at small
+    Wi and I), so ``eta_0 = P (mu1/(M Gamma) + (mu2 - mu1) t_s/x0)``; 0 at zero pressure.
+    """
+    p = chk.nonnegative("pressure", pressure)
+    if params.has_yield_stress:
+        return chk.scalar_or_array(np.where(p > 0.0, math.inf, 0.0))
+    ts = short_time(params, p, fluid_viscosity)
+    structural = params.mu1 / (params.M * params.Gamma) if params.mu1 > 0.0 else 0.0
+    with np.errstate(invalid="ignore"):
+        out = np.where(p > 0.0, p * (structural + (params.mu2 - params.mu1) * ts / params.x0), 0.0)
+    return chk.scalar_or_array(out)
+
+
+def regime(
+    params: LawParameters,
+    shear_rate: float,
+    pressure: float,
+    fluid_viscosity: float | None = None,
+    separation: float = 10.0,
+) -> Regime:
+    """The tabReg regime of one state of ``params`` (see :mod:`constitutive.regimes`)."""
+    eta = params.fluid_viscosity if fluid_viscosity is None else fluid_viscosity
+    return regime_of_state(
+        shear_rate, pressure, params.grain_diameter, params.grain_density, eta, params.Gamma,
+        separation,
+    )
+
+
+def number_for_friction(
+    params: LawParameters, mu: ArrayLike, pressure: ArrayLike, fluid_viscosity: ArrayLike | None = None
+) -> float | np.ndarray:
+    """The inertial (dry) or viscous (suspension) number at which the law reaches ``mu``.
+
+    At fixed pressure ``Wi = x / (Gamma t_s)``; see :func:`constitutive.laws.number_for_mu` for the
+    limits (0 at or below the yield value, inf at or above mu2).
+    """
+    ts = short_time(params, pressure, fluid_viscosity)
+    with np.errstate(divide="ignore"):
+        wi_per_x = np.inf if params.Gamma == 0.0 else 1.0 / (params.Gamma * ts)
+    return laws.number_for_mu(mu, params.mu1, params.mu2, params.x0, params.M, wi_per_x)
+
+
+def shear_rate_for_friction(
+    params: LawParameters, mu: ArrayLike, pressure: ArrayLike, fluid_viscosity: ArrayLike | None = None
+) -> float | np.ndarray:
+    """The shear rate [1/s] at which the law reaches ``mu`` at ``pressure`` (``x / t_s``)."""
+    x = np.asarray(number_for_friction(params, mu, pressure, fluid_viscosity))
+    ts = short_time(params, pressure, fluid_viscosity)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(x == 0.0, 0.0, x / ts)
+    return chk.scalar_or_array(out)

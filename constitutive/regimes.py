@@ -1,0 +1,97 @@
+"""Flow regimes after the ordering of the time scales, table tabReg of the paper.
+
+Four time scales compete: advection ``t_gamma = 1/gdot``, free fall ``t_ff = d sqrt(rho_p/P)``,
+viscous drag ``t_eta = eta_f/P`` and structural relaxation ``t_Gamma = 1/Gamma``. The short-time
+decay of the correlator is set by the slower of ``t_ff`` and ``t_eta`` (dry granular liquid when
+``t_eta < t_ff``, granular suspension otherwise); the long-time decay by ``t_Gamma`` when it is
+shorter than ``t_gamma``, else by advection.
+
+Two time scales are taken as comparable ("~") when their ratio lies within a factor
+``separation`` (default 10), and as separated ("<<") beyond it.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import IntEnum
+
+from constitutive import _checks as chk
+
+
+class Regime(IntEnum):
+    """The ten cells of tabReg; the integer code is what the FMU outputs as ``regime``."""
+
+    NEWTONIAN = 1
+    STRONGLY_COUPLED = 2
+    QUASI_STATIC = 3
+    DENSE_LIQUID = 4
+    DILUTE_LIQUID = 5
+    SUSPENSION_NEWTONIAN = 6
+    SUSPENSION_STRONGLY_COUPLED = 7
+    SUSPENSION_QUASI_STATIC = 8
+    SUSPENSION_DENSE_LIQUID = 9
+    DILUTE_VISCOUS = 10
+    AT_REST = 0
+
+    @property
+    def is_suspension(self) -> bool:
+        """True for the granular-suspension half of the table (``t_eta > t_ff``)."""
+        return self.value >= 6
+
+    @property
+    def label(self) -> str:
+        """Human-readable name as in the paper's table."""
+        return self.name.replace("SUSPENSION_", "").replace("_", " ").lower()
+
+
+def classify_time_scales(
+    t_gamma: float, t_ff: float, t_eta: float, t_Gamma: float, separation: float = 10.0
+) -> Regime:
+    """The regime of tabReg from the four time scales [s] (``inf`` allowed for t_gamma, t_Gamma).
+
+    ``t_gamma = inf`` (no shear) gives :attr:`Regime.AT_REST`.
+    """
+    tg = float(chk.nonnegative("t_gamma", t_gamma))
+    tf = float(chk.nonnegative("t_ff", t_ff))
+    te = float(chk.nonnegative("t_eta", t_eta))
+    tG = float(chk.nonnegative("t_Gamma", t_Gamma))
+    sep = float(chk.positive("separation", separation))
+    if sep < 1.0:
+        raise ValueError(f"separation must be >= 1, got {separation!r}")
+    if math.isinf(tg):
+        return Regime.AT_REST
+    suspension = te > tf
+    t_short = te if suspension else tf
+    offset = 5 if suspension else 0
+    if tG < tg:  # long-time decay by structural relaxation, independent of advection
+        cell = Regime.NEWTONIAN if tG <= sep * t_short else Regime.STRONGLY_COUPLED
+    elif tg > sep * t_short:
+        cell = Regime.QUASI_STATIC
+    elif tg * sep >= t_short:
+        cell = Regime.DENSE_LIQUID
+    else:
+        cell = Regime.DILUTE_LIQUID
+    return Regime(cell.value + offset)
+
+
+def regime_of_state(
+    shear_rate: float,
+    pressure: float,
+    grain_diameter: float,
+    grain_density: float,
+    fluid_viscosity: float = 0.0,
+    Gamma: float = 0.0,
+    separation: float = 10.0,
+) -> Regime:
+    """The tabReg regime of a sheared state given in SI units (``Gamma`` [1/s] = 0: no relaxation)."""
+    g = float(chk.nonnegative("shear_rate", shear_rate))
+    p = float(chk.nonnegative("pressure", pressure))
+    d = float(chk.positive("grain_diameter", grain_diameter))
+    rho = float(chk.positive("grain_density", grain_density))
+    eta = float(chk.nonnegative("fluid_viscosity", fluid_viscosity))
+    G = float(chk.nonnegative("Gamma", Gamma))
+    t_gamma = math.inf if g == 0.0 else 1.0 / g
+    t_ff = math.inf if p == 0.0 else d * math.sqrt(rho / p)
+    t_eta = (0.0 if eta == 0.0 else math.inf) if p == 0.0 else eta / p
+    t_Gamma = math.inf if G == 0.0 else 1.0 / G
+    return classify_time_scales(t_gamma, t_ff, t_eta, t_Gamma, separation)

@@ -1,0 +1,5 @@
+import sys
+
+from granular_rheology.cli import main
+
+sys.exit(main())

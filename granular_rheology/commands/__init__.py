@@ -1,0 +1,1 @@
+"""Subcommands of ``granular-rheology``: one module each, each with ``register(subparsers)``."""
