@@ -38,10 +38,9 @@ def _check_frictions(mu1: ArrayLike, mu2: ArrayLike) -> tuple[np.ndarray, np.nda
     m2 = chk.finite("mu2", mu2)
     bad = m2 < m1
     if np.any(bad):
-        raise ValueError(
-            f"mu2 must be >= mu1 (delta_D >= delta_S), got mu1={np.broadcast_to(m1, bad.shape)[bad].flat[0]!r}, "
-            f"mu2={np.broadcast_to(m2, bad.shape)[bad].flat[0]!r}"
-        )
+        b1 = np.broadcast_to(m1, bad.shape)[bad].flat[0]
+        b2 = np.broadcast_to(m2, bad.shape)[bad].flat[0]
+        raise ValueError(f"mu2 must be >= mu1 (delta_D >= delta_S), got mu1={b1!r}, mu2={b2!r}")
     return m1, m2
 
 

@@ -1,0 +1,144 @@
+"""Parameter sets (validation, JSON, presets), the SI evaluation of the law, and tabReg regimes."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from constitutive import model
+from constitutive.params import BOYER_SUSPENSION, GLASS_BEADS, LawParameters, preset, resolve
+from constitutive.regimes import Regime, classify_time_scales
+
+
+def test_glass_bead_preset_is_jop_2006():
+    # Jop, Forterre & Pouliquen, Nature 441, 727 (2006)
+    assert GLASS_BEADS.delta_S_deg == pytest.approx(20.9, abs=1e-12)
+    assert GLASS_BEADS.delta_D_deg == pytest.approx(32.76, abs=1e-12)
+    assert GLASS_BEADS.I0 == 0.279
+
+
+def test_suspension_preset_is_boyer_2011():
+    # Boyer, Guazzelli & Pouliquen, PRL 107, 188301 (2011)
+    p = preset("boyer-suspension")
+    assert (p.mu1, p.mu2, p.J0, p.phi_m, p.law) == (0.32, 0.7, 0.005, 0.585, "suspension")
+
+
+def test_json_round_trip(tmp_path):
+    p = BOYER_SUSPENSION.replace(M=0.3, Gamma=2.0)
+    f = p.save(tmp_path / "p.json", provenance={"by": "test"})
+    assert LawParameters.load(f) == p
+    assert resolve(f) == p
+    assert LawParameters.from_json(json.dumps(p.to_dict())) == p
+
+
+@pytest.mark.parametrize(
+    "text,match",
+    [
+        ("{not json", "not valid JSON"),
+        ('{"law": "dry", "mu1": 0.3}', "missing"),
+        ('{"law": "dry", "mu1": 0.3, "mu2": 0.5, "I0": 0.3, "colour": 1}', "unknown"),
+        ('{"law": "dry", "mu1": "x", "mu2": 0.5, "I0": 0.3}', "mu1"),
+        ('{"law": "dry", "mu1": 0.6, "mu2": 0.5, "I0": 0.3}', "mu2"),
+        ('{"format": "granular-rheology/law-parameters", "format_version": 1}', "parameters"),
+        ('{"format": "other", "parameters": {}}', "format"),
+    ],
+)
+def test_garbled_or_incomplete_file_is_a_clear_error(tmp_path, text, match):
+    f = tmp_path / "bad.json"
+    f.write_text(text)
+    with pytest.raises(ValueError, match=match) as err:
+        LawParameters.load(f)
+    assert "bad.json" in str(err.value)
+
+
+@pytest.mark.parametrize(
+    "field,value",
+    [("mu2", 0.1), ("grain_diameter", -1e-3), ("grain_diameter", float("nan")), ("I0", 0.0),
+     ("packing_fraction", 0.7), ("Gamma", -1.0), ("law", "wet")],
+)
+def test_invalid_parameters_name_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        GLASS_BEADS.replace(**{field: value})
+
+
+def test_parameters_are_immutable():
+    with pytest.raises(AttributeError):
+        GLASS_BEADS.mu1 = 0.1  # type: ignore[misc]
+
+
+def test_evaluate_matches_the_law_and_definitions():
+    gdot, P = np.array([0.5, 5.0, 50.0]), np.array([200.0, 200.0, 20.0])
+    s = model.evaluate(GLASS_BEADS, gdot, P)
+    I = gdot * GLASS_BEADS.grain_diameter * np.sqrt(GLASS_BEADS.grain_density / P)
+    mu = GLASS_BEADS.mu1 + (GLASS_BEADS.mu2 - GLASS_BEADS.mu1) / (1 + GLASS_BEADS.I0 / I)
+    np.testing.assert_allclose(s.mu, mu, rtol=1e-14)
+    np.testing.assert_allclose(s.shear_stress, mu * P, rtol=1e-14)
+    np.testing.assert_allclose(s.effective_viscosity, mu * P / gdot, rtol=1e-14)
+
+
+def test_zero_shear_rate_limits():
+    s = model.evaluate(GLASS_BEADS, 0.0, 100.0)
+    assert s.shear_stress == pytest.approx(GLASS_BEADS.mu1 * 100.0)  # yield stress
+    assert s.effective_viscosity == math.inf
+    creeping = GLASS_BEADS.replace(Gamma=3.0, M=0.4)
+    s0 = model.evaluate(creeping, 0.0, 100.0)
+    s1 = model.evaluate(creeping, 1e-9, 100.0)
+    assert s0.shear_stress == 0.0
+    assert s0.effective_viscosity == pytest.approx(s1.effective_viscosity, rel=1e-6)
+
+
+def test_zero_pressure_gives_zero_stress():
+    s = model.evaluate(GLASS_BEADS, 3.0, 0.0)
+    assert s.shear_stress == 0.0 and s.inertial_number == math.inf
+
+
+def test_shear_rate_for_friction_inverts_evaluate():
+    p = GLASS_BEADS.replace(Gamma=5.0, M=0.3)
+    gdot = np.logspace(-6, 2, 30)
+    mu = model.evaluate(p, gdot, 150.0).mu
+    np.testing.assert_allclose(model.shear_rate_for_friction(p, mu, 150.0), gdot, rtol=1e-9)
+
+
+def test_suspension_uses_viscous_number():
+    s = model.evaluate(BOYER_SUSPENSION, 2.0, 100.0)
+    J = BOYER_SUSPENSION.fluid_viscosity * 2.0 / 100.0
+    assert s.viscous_number == pytest.approx(J)
+    assert s.mu == pytest.approx(0.32 + 0.38 / (1 + 0.005 / J))
+
+
+def test_evaluate_rejects_bad_input():
+    with pytest.raises(ValueError, match="pressure"):
+        model.evaluate(GLASS_BEADS, 1.0, -3.0)
+    with pytest.raises(ValueError, match="shear_rate"):
+        model.evaluate(GLASS_BEADS, float("nan"), 3.0)
+
+
+@pytest.mark.parametrize(
+    "scales,expected",
+    [
+        # (t_gamma, t_ff, t_eta, t_Gamma): the cells of tabReg
+        ((1e3, 1.0, 0.0, 2.0), Regime.NEWTONIAN),
+        ((1e6, 1.0, 0.0, 1e3), Regime.STRONGLY_COUPLED),
+        ((1e3, 1.0, 0.0, math.inf), Regime.QUASI_STATIC),
+        ((2.0, 1.0, 0.0, math.inf), Regime.DENSE_LIQUID),
+        ((1e-3, 1.0, 0.0, math.inf), Regime.DILUTE_LIQUID),
+        ((1e3, 1.0, 3.0, 5.0), Regime.SUSPENSION_NEWTONIAN),
+        ((1e6, 1.0, 3.0, 1e4), Regime.SUSPENSION_STRONGLY_COUPLED),
+        ((1e3, 1.0, 3.0, math.inf), Regime.SUSPENSION_QUASI_STATIC),
+        ((3.0, 1.0, 3.0, math.inf), Regime.SUSPENSION_DENSE_LIQUID),
+        ((1e-3, 1.0, 3.0, math.inf), Regime.DILUTE_VISCOUS),
+        ((math.inf, 1.0, 0.0, 1.0), Regime.AT_REST),
+    ],
+)
+def test_regime_table(scales, expected):
+    assert classify_time_scales(*scales) is expected
+
+
+def test_regime_of_a_bagnold_state_follows_I():
+    # t_ff/t_gamma = I: quasi-static at I << 1, dense liquid at I ~ 0.1-1, dilute at I >> 1
+    P = 100.0
+    t_ff = GLASS_BEADS.grain_diameter * math.sqrt(GLASS_BEADS.grain_density / P)
+    assert model.regime(GLASS_BEADS, 1e-3 / t_ff, P) is Regime.QUASI_STATIC
+    assert model.regime(GLASS_BEADS, 0.3 / t_ff, P) is Regime.DENSE_LIQUID
+    assert model.regime(GLASS_BEADS, 100 / t_ff, P) is Regime.DILUTE_LIQUID
