@@ -68,7 +68,10 @@ def run(args: argparse.Namespace) -> int:
         f"law {p['law']} ({p['name']}): mu1={p['mu1']:.4g} mu2={p['mu2']:.4g} "
         f"I0={p['I0']:.4g} J0={p['J0']:.4g} M={p['M']:.4g} Gamma={p['Gamma']:.4g} 1/s"
     )
-    head = f"{'gdot [1/s]':>11} {'P [Pa]':>9} {'mu':>8} {'tau [Pa]':>10} {'eta [Pa s]':>11} {'I':>9} {'Wi':>9}  regime"
+    head = (
+        f"{'gdot [1/s]':>11} {'P [Pa]':>9} {'mu':>8} {'tau [Pa]':>10} {'eta [Pa s]':>11} "
+        f"{'I':>9} {'Wi':>9}  regime"
+    )
     print(head)
     for r in out["rows"]:
         eta = r["effective_viscosity"]

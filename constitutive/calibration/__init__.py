@@ -1,0 +1,12 @@
+"""Calibration of the three-time-scale law: to a user's data, and to the embedded MCT solver.
+
+- :func:`fit_law` / :func:`calibrate_csv`: least-squares fit of mu(I), mu(I, Wi), mu(J) or
+  mu(J, Wi) to measured points, with bounds and standard errors.
+- :mod:`constitutive.calibration.forward`: solver -> toy law (the paper's Fig. 5).
+- :mod:`constitutive.calibration.inverse`: measured mu1, mu2, I0 -> schematic solver parameters.
+"""
+
+from constitutive.calibration.data import CalibrationData, read_csv
+from constitutive.calibration.fit import FORMS, FitResult, calibrate_csv, fit_law
+
+__all__ = ["FORMS", "CalibrationData", "FitResult", "calibrate_csv", "fit_law", "read_csv"]

@@ -1,0 +1,121 @@
+"""Reading a user's rheology data from CSV, with errors that name the file, row and column.
+
+Columns (a header row is required; names are case-insensitive, order free):
+
+- ``I`` (dry) or ``J`` (suspension): the inertial or viscous number, > 0;
+- ``mu``: the measured effective friction, in (0, 2);
+- optionally ``Wi``, or ``shear_rate`` [1/s] with ``Gamma`` [1/s]: the Weissenberg number
+  ``Wi = shear_rate/Gamma`` (Gamma = 0 gives Wi = inf).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+MU_RANGE = (0.0, 2.0)
+
+
+@dataclass(frozen=True)
+class CalibrationData:
+    """Measured points: the number (I or J), mu, and Wi (None when the file has no Wi data)."""
+
+    kind: str  #: "I" or "J"
+    x: np.ndarray  #: I or J
+    mu: np.ndarray
+    Wi: np.ndarray | None
+    source: str = "<arrays>"
+
+    @property
+    def n(self) -> int:
+        """Number of points."""
+        return int(self.x.size)
+
+
+def _cell(path: str, row: int, column: str, text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"{path}: row {row}, column {column!r}: not a number: {text!r}") from None
+    if math.isnan(value):
+        raise ValueError(f"{path}: row {row}, column {column!r}: NaN is not a measurement")
+    return value
+
+
+def read_csv(path: str | Path) -> CalibrationData:
+    """Read and validate a calibration CSV file (see the module docstring for the columns).
+
+    Rows are numbered as in a spreadsheet: the header is row 1. Every problem raises
+    ``ValueError`` naming the file, the row and the column; nothing is returned half-read.
+    """
+    p = str(path)
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except OSError as exc:
+        raise ValueError(f"cannot read {p!r}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{p}: not a UTF-8 text file") from None
+    rows = [r for r in rows if any(c.strip() for c in r)]
+    if not rows:
+        raise ValueError(f"{p}: empty file (a header row such as 'I,mu' is required)")
+    header = [h.strip() for h in rows[0]]
+    lower = [h.lower() for h in header]
+    if len(set(lower)) != len(lower):
+        raise ValueError(f"{p}: row 1: duplicate column names in {header}")
+    col = {name: k for k, name in enumerate(lower)}
+    if "i" in col and "j" in col:
+        raise ValueError(f"{p}: row 1: give either an 'I' or a 'J' column, not both")
+    kind = "I" if "i" in col else "J" if "j" in col else None
+    if kind is None:
+        raise ValueError(f"{p}: row 1: missing column 'I' (dry) or 'J' (suspension); found {header}")
+    if "mu" not in col:
+        raise ValueError(f"{p}: row 1: missing column 'mu'; found {header}")
+    has_wi = "wi" in col
+    has_rate = "shear_rate" in col or "gamma" in col
+    if has_rate and not ("shear_rate" in col and "gamma" in col):
+        missing = "gamma" if "shear_rate" in col else "shear_rate"
+        raise ValueError(f"{p}: row 1: column {missing!r} is needed with {header}")
+    if has_wi and has_rate:
+        raise ValueError(f"{p}: row 1: give either 'Wi' or 'shear_rate' with 'Gamma', not both")
+    xs, mus, wis = [], [], []
+    for r, cells in enumerate(rows[1:], start=2):
+        if len(cells) != len(header):
+            raise ValueError(f"{p}: row {r}: {len(cells)} cells, the header has {len(header)}")
+
+        def get(name: str, cells: list[str] = cells, r: int = r) -> float:
+            return _cell(p, r, header[col[name]], cells[col[name]].strip())
+
+        x = get(kind.lower())
+        if not (x > 0.0 and math.isfinite(x)):
+            raise ValueError(f"{p}: row {r}, column {kind!r}: must be positive and finite, got {x!r}")
+        mu = get("mu")
+        if not MU_RANGE[0] < mu < MU_RANGE[1]:
+            raise ValueError(f"{p}: row {r}, column 'mu': must lie in (0, 2), got {mu!r}")
+        xs.append(x)
+        mus.append(mu)
+        if has_wi:
+            wi = get("wi")
+            if not wi > 0.0:
+                raise ValueError(f"{p}: row {r}, column 'Wi': must be > 0 (or inf), got {wi!r}")
+            wis.append(wi)
+        elif has_rate:
+            g, G = get("shear_rate"), get("gamma")
+            if not (g > 0.0 and math.isfinite(g)):
+                raise ValueError(f"{p}: row {r}, column 'shear_rate': must be positive, got {g!r}")
+            if not (G >= 0.0 and math.isfinite(G)):
+                raise ValueError(f"{p}: row {r}, column 'Gamma': must be >= 0, got {G!r}")
+            wis.append(math.inf if G == 0.0 else g / G)
+    if not xs:
+        raise ValueError(f"{p}: no data rows after the header")
+    return CalibrationData(
+        kind=kind,
+        x=np.array(xs),
+        mu=np.array(mus),
+        Wi=np.array(wis) if (has_wi or has_rate) else None,
+        source=p,
+    )

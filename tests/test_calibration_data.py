@@ -1,0 +1,101 @@
+"""Calibration of the law against a user's data (issue 4): recovery, errors, nothing written."""
+
+import math
+
+import numpy as np
+import pytest
+
+from constitutive import laws
+from constitutive.calibration import CalibrationData, calibrate_csv, fit_law, read_csv
+from constitutive.calibration.fit import within_standard_errors
+
+TRUTH = {"mu1": math.tan(math.radians(20.9)), "mu2": math.tan(math.radians(32.76)), "I0": 0.279}
+
+
+def _synthetic(seed, n=40, with_wi=False, noise=0.02):
+    rng = np.random.default_rng(seed)
+    I = np.logspace(-4, 0.5, n)
+    if with_wi:
+        Wi = np.logspace(-2, 3, n)
+        rng.shuffle(Wi)
+        mu = laws.mu_I_Wi(I, Wi, TRUTH["mu1"], TRUTH["mu2"], TRUTH["I0"], 0.5)
+    else:
+        Wi = None
+        mu = laws.mu_I(I, TRUTH["mu1"], TRUTH["mu2"], TRUTH["I0"])
+    return CalibrationData("I", I, mu * (1 + noise * rng.standard_normal(n)), Wi)
+
+
+def test_fit_recovers_mu_I_parameters_within_two_standard_errors():
+    r = fit_law(_synthetic(7))
+    assert r.form == "mu_I"
+    assert within_standard_errors(r, TRUTH, 2.0), (r.values, r.stderr)
+    assert r.residual_rms == pytest.approx(0.02, rel=0.35)  # the noise level
+
+
+def test_fit_recovers_M_with_Wi_data():
+    r = fit_law(_synthetic(3, with_wi=True))
+    assert r.form == "mu_I_Wi"
+    assert within_standard_errors(r, TRUTH | {"M": 0.5}, 2.0), (r.values, r.stderr)
+
+
+def test_standard_errors_have_their_nominal_coverage():
+    # Over many noise draws, |fit - truth| <= 2 SE should hold ~95 % of the time.
+    hits = [within_standard_errors(fit_law(_synthetic(s)), TRUTH, 2.0) for s in range(40)]
+    assert 0.75 <= np.mean(hits) <= 1.0
+
+
+def test_noise_free_data_are_fitted_exactly():
+    r = fit_law(_synthetic(0, noise=0.0))
+    for k, v in TRUTH.items():
+        assert r.values[k] == pytest.approx(v, rel=1e-7)
+
+
+def test_csv_round_trip_writes_parameter_file_and_plot(tmp_path):
+    d = _synthetic(11)
+    f = tmp_path / "data.csv"
+    f.write_text("I,mu\n" + "\n".join(f"{float(x)!r},{float(m)!r}" for x, m in zip(d.x, d.mu, strict=True)))
+    result, params, written = calibrate_csv(f, out_dir=tmp_path / "out")
+    assert [p.name for p in written] == ["calibrated_parameters.json", "calibration_residuals.png"]
+    assert params.mu1 == result.values["mu1"] and params.law == "dry"
+    from constitutive.params import LawParameters
+
+    assert LawParameters.load(written[0]) == params
+
+
+@pytest.mark.parametrize(
+    "text,match",
+    [
+        ("I,friction\n0.1,0.4\n", "missing column 'mu'"),
+        ("x,mu\n0.1,0.4\n", "missing column 'I'"),
+        ("I,mu\n0.1,0.4\n0.2,abc\n", "row 3, column 'mu': not a number"),
+        ("I,mu\n0.1,0.4\n-0.2,0.5\n", "row 3, column 'I'"),
+        ("I,mu\n0.1,0.4\n0.0,0.5\n", "row 3, column 'I'"),
+        ("I,mu\n0.1,2.4\n", "row 2, column 'mu': must lie in"),
+        ("I,mu\n0.1,0.4,7\n", "row 2: 3 cells"),
+        ("I,mu,shear_rate\n0.1,0.4,1\n", "'gamma' is needed"),
+        ("I,mu\n", "no data rows"),
+        ("I,mu\n0.1,0.4\n0.2,0.45\n0.3,0.5\n", "3 points cannot determine 3 parameters"),
+    ],
+)
+def test_bad_csv_names_file_row_and_column_and_writes_nothing(tmp_path, text, match):
+    f = tmp_path / "bad.csv"
+    f.write_text(text)
+    out = tmp_path / "out"
+    with pytest.raises(ValueError, match=match) as err:
+        calibrate_csv(f, out_dir=out)
+    assert "bad.csv" in str(err.value)
+    assert not out.exists()
+
+
+def test_shear_rate_and_gamma_columns_give_Wi(tmp_path):
+    f = tmp_path / "wi.csv"
+    f.write_text("I,mu,shear_rate,Gamma\n0.01,0.3,2.0,4.0\n0.1,0.5,1.0,0\n")
+    d = read_csv(f)
+    np.testing.assert_array_equal(d.Wi, [0.5, np.inf])
+
+
+def test_wrong_form_for_data_is_rejected():
+    with pytest.raises(ValueError, match="needs Wi data"):
+        fit_law(_synthetic(1), form="mu_I_Wi")
+    with pytest.raises(ValueError, match="'J' column"):
+        fit_law(_synthetic(1), form="mu_J")
