@@ -35,16 +35,21 @@ class Progress:
         self.enabled = (not quiet) if quiet is not None else tty
         self.done = 0
         self._t0 = time.perf_counter()
+        self._last = -1.0
 
     def update(self, n: int = 1) -> None:
         """Advance by ``n`` items and redraw."""
         self.done += n
         if not self.enabled:
             return
+        now = time.perf_counter()
+        if self.done < self.total and now - self._last < 0.1:
+            return  # redraw at most ten times a second
+        self._last = now
         frac = self.done / self.total
         width = 30
         bar = "#" * int(frac * width) + "-" * (width - int(frac * width))
-        elapsed = time.perf_counter() - self._t0
+        elapsed = now - self._t0
         self.stream.write(f"\r{self.label} [{bar}] {self.done}/{self.total} {elapsed:5.1f}s")
         if self.done >= self.total:
             self.stream.write("\n")

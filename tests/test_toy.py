@@ -113,7 +113,7 @@ def test_bagnold_scaling_from_the_power_balance():
     gd = toy.dissipation_rate(eps)
     assert gd == pytest.approx((1 - eps**2) / 3)
     for gdot in (0.1, 1.0, 30.0):
-        T = brentq(lambda T: s_hat * T * gdot - na * gd * T**1.5, 1e-12, 1e12, xtol=1e-300, rtol=1e-14)
+        T = brentq(lambda T, g=gdot: s_hat * T * g - na * gd * T**1.5, 1e-12, 1e12, xtol=1e-300, rtol=1e-14)
         assert s_hat * T == pytest.approx(toy.bagnold_stress(gdot, B), rel=1e-10)
     with pytest.raises(ValueError, match="Bagnold"):
         toy.bagnold_coefficient(s_hat, 1.0)

@@ -27,7 +27,12 @@ def register(sub: argparse._SubParsersAction) -> None:
             "and Gamma). Writes DIR/calibrated_parameters.json and DIR/calibration_residuals.png."
         ),
     )
-    p.add_argument("data", help="CSV file with a header row")
+    p.add_argument("data", nargs="?", help="CSV file with a header row")
+    p.add_argument("--from-solver", action="store_true",
+                   help="forward calibration against the embedded MCT solver instead of a file")
+    p.add_argument("--inverse", action="store_true",
+                   help="with --from-solver: first fit the solver to the --base law's mu1, mu2, I0")
+    p.add_argument("--eps", type=float, default=0.85, help="restitution for --from-solver (0.85)")
     p.add_argument("--form", choices=sorted(FORMS), default=None, help="law to fit (default: from columns)")
     p.add_argument("--out", default="calibration", help="output directory (default: ./calibration)")
     p.add_argument("--bound", type=_bound, action="append", default=[], help="NAME=LOW:HIGH, repeatable")
@@ -38,6 +43,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.from_solver:
+        return run_solver(args)
+    if args.data is None:
+        raise ValueError("give a CSV file, or --from-solver")
     result, _params, written = calibrate_csv(
         args.data,
         form=args.form,
@@ -53,6 +62,38 @@ def run(args: argparse.Namespace) -> int:
     print(f"fit {result.form} to {result.n_points} points: relative RMS residual {result.residual_rms:.3g}")
     for k, v in result.values.items():
         print(f"  {k:>4} = {v:.6g} +- {result.stderr[k]:.2g}")
+    for w in written:
+        print(f"wrote {w}")
+    return 0
+
+
+def run_solver(args: argparse.Namespace) -> int:
+    """Forward (or inverse, then forward) calibration; writes the parameter file and Fig. 5."""
+    from pathlib import Path
+
+    from constitutive.calibration.forward import ForwardSettings, forward_calibration
+    from constitutive.calibration.inverse import inverse_calibration
+    from constitutive.calibration.plots import plot_fig5
+
+    base = resolve(args.base)
+    settings = ForwardSettings(eps=args.eps)
+    if args.inverse:
+        inv = inverse_calibration(base, settings)
+        fc, params, prov = inv.forward, inv.law_parameters(base), inv.provenance(base)
+    else:
+        fc = forward_calibration(settings)
+        params, prov = fc.law_parameters(base), fc.provenance(base)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = [params.save(out / "calibrated_parameters.json", provenance=prov)]
+    if not args.no_plot:
+        written.append(plot_fig5(fc, out / "fig5_mu_Pe.png"))
+        written.append(plot_fig5(fc, out / "fig5_mu_I.png", against="I"))
+    if args.json:
+        print(json.dumps(prov | {"written": [str(w) for w in written]}, indent=2, allow_nan=False))
+        return 0
+    print(f"calibrated law: mu1={params.mu1:.4g} mu2={params.mu2:.4g} I0={params.I0:.4g} M={params.M:.4g}")
+    print(f"worst relative RMS of the fits over {len(fc.states)} packing fractions: {fc.worst_rms:.3g}")
     for w in written:
         print(f"wrote {w}")
     return 0

@@ -1,0 +1,405 @@
+"""Forward calibration: the toy law's parameters from the embedded MCT solver (paper Fig. 5).
+
+For a restitution ``eps`` and packing fractions around the glass transition ``phi_g(eps)``:
+
+1. the Bagnold state of each ``phi`` (power balance eqPowBal with ``P_D = 0``) gives the Peclet
+   number ``Pe_B(phi)`` and the point ``(I_B, mu_B)``;
+2. the structural relaxation rate ``Gamma(phi)`` (units of omega_c) is read from the quiescent
+   correlator's final decay (0 above phi_g);
+3. the flow curve ``mu(Pe)`` at fixed phi spans ``decades`` decades below ``Pe_B`` (a driving
+   ``P_D > 0`` sets Pe there) and ``beyond`` decades above it (an extra dissipation, ``P_D < 0``,
+   such as a solvent's drag: the paper's "additional source of dissipation" after eqNew); it is
+   fitted by the two-term form eqmu2 with ``Wi = Pe/Gamma``;
+4. the same points, with ``I`` from ``Pe`` and the ITT pressure of each point
+   (:func:`constitutive.numbers.inertial_number_from_peclet`), are fitted by eqmu3 itself:
+   ``mu1, mu2, I0`` and, below phi_g, ``M`` (section III.C identifies ``mu1 = M1b``,
+   ``mu2 - mu1 = M1a``, ``I0 = M2a I/Pe``, ``M = M2b``; the eqmu2 values seed the fit);
+5. the calibrated law is that of the reference packing fraction ``phi_ref`` (default: the
+   densest state of the sweep, a glass in the Bagnold regime as glass beads are), with ``M`` the
+   geometric mean of the liquid states' ``M`` (a glass has ``Wi = inf``: its M is undetermined).
+
+Everything the solver is asked is in :class:`ForwardSettings`, written into the parameter file's
+provenance so that a file says how to reproduce it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from concurrent.futures import Executor
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from constitutive import _checks as chk
+from constitutive import laws
+from constitutive.calibration.data import CalibrationData
+from constitutive.calibration.fit import FitResult, fit_law
+from constitutive.mct import ITTModel, bagnold_state, glass_transition_packing_fraction
+from constitutive.mct import structural_relaxation_rate as _gamma_rate
+from constitutive.numbers import contact_value
+from constitutive.params import GLASS_BEADS, LawParameters
+from constitutive.sweep import sweep_map
+
+#: Default packing-fraction offsets from phi_g(eps): four liquid states and two glassy ones.
+DEFAULT_OFFSETS = (-0.06, -0.04, -0.025, -0.012, 0.012, 0.03)
+
+
+@dataclass(frozen=True)
+class ForwardSettings:
+    """What the forward calibration asks of the solver (all of it goes into the provenance)."""
+
+    eps: float = 0.85
+    phis: tuple[float, ...] | None = None  #: None: phi_g(eps) + DEFAULT_OFFSETS
+    decades: float = 8.0  #: decades of Pe below the Bagnold point in each flow curve
+    beyond: float = 0.0  #: decades of Pe above the Bagnold point (extra dissipation, P_D < 0)
+    n_pe: int = 30  #: Peclet numbers per flow curve
+    phi_ref: float | None = None  #: state whose law is the result (None: the densest)
+    model: dict[str, Any] = field(default_factory=dict)  #: ITTModel keywords (v_sigma, ...)
+
+    def __post_init__(self) -> None:
+        chk.restitution("eps", self.eps)
+        if self.eps == 1.0:
+            raise ValueError("eps must be < 1: elastic grains have no Bagnold state")
+        if self.n_pe < 6:
+            raise ValueError(f"n_pe must be >= 6 (eqmu2 has 4 parameters), got {self.n_pe!r}")
+        if not self.decades >= 1.0:
+            raise ValueError(f"decades must be >= 1, got {self.decades!r}")
+        if not self.beyond >= 0.0:
+            raise ValueError(f"beyond must be >= 0, got {self.beyond!r}")
+        if self.phi_ref is not None and self.phi_ref not in self.packing_fractions():
+            raise ValueError(f"phi_ref={self.phi_ref!r} is not one of phis {self.packing_fractions()}")
+        ITTModel(**self.model)  # validates the model keywords
+
+    def packing_fractions(self) -> tuple[float, ...]:
+        """The packing fractions of the sweep."""
+        if self.phis is not None:
+            return tuple(float(chk.packing_fraction("phi", p)) for p in self.phis)
+        phi_g = glass_transition_packing_fraction(self.eps)
+        return tuple(round(phi_g + o, 6) for o in DEFAULT_OFFSETS)
+
+    def reference_phi(self) -> float:
+        """The packing fraction whose fitted law is the calibration's result."""
+        return self.phi_ref if self.phi_ref is not None else max(self.packing_fractions())
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready settings (with the resolved packing fractions and model defaults)."""
+        d = dataclasses.asdict(self)
+        d["phis"] = list(self.packing_fractions())
+        d["phi_ref"] = self.reference_phi()
+        d["model"] = dataclasses.asdict(ITTModel(**self.model))
+        return d
+
+
+@dataclass(frozen=True)
+class PhiCalibration:
+    """The solver's answers at one packing fraction, with the eqmu2 fit of its flow curve."""
+
+    phi: float
+    glass: bool
+    Gamma: float  #: structural relaxation rate [omega_c]; 0 above phi_g
+    Pe_B: float  #: Bagnold Peclet number
+    mu_B: float
+    I_B: float
+    P_B: float  #: Bagnold pressure P/(nT)
+    Pe: np.ndarray
+    mu: np.ndarray
+    I: np.ndarray
+    pressure: np.ndarray
+    eqmu2: dict[str, float]  #: M1a, M2a, M1b, M2b (M2b = nan in the glass)
+    eqmu2_stderr: dict[str, float]
+    rms: float  #: relative RMS of the eqmu2 fit over the flow curve
+    law: FitResult  #: eqmu3 (mu_I_Wi in the liquid, mu_I in the glass) fitted in terms of I
+
+    def model_mu(self, Pe: np.ndarray) -> np.ndarray:
+        """The fitted eqmu2 at Peclet numbers ``Pe``."""
+        return _eqmu2(self.eqmu2, np.asarray(Pe, dtype=float), self.Gamma)
+
+    def law_mu(self) -> np.ndarray:
+        """The fitted eqmu3 at the solved points (I and Wi of each point)."""
+        v = self.law.values
+        wi = np.full_like(self.Pe, np.inf) if self.glass else self.Pe / self.Gamma
+        return np.asarray(laws.mu_I_Wi(self.I, wi, v["mu1"], v["mu2"], v["I0"], v.get("M", 0.0)))
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready numbers (no arrays)."""
+        return {
+            "phi": self.phi,
+            "glass": self.glass,
+            "Gamma_reduced": self.Gamma,
+            "Pe_bagnold": self.Pe_B,
+            "mu_bagnold": self.mu_B,
+            "I_bagnold": self.I_B,
+            "pressure_bagnold_reduced": self.P_B,
+            "eqmu2": {k: (None if math.isnan(v) else v) for k, v in self.eqmu2.items()},
+            "eqmu2_stderr": {k: (None if math.isnan(v) else v) for k, v in self.eqmu2_stderr.items()},
+            "eqmu2_relative_rms": self.rms,
+            "eqmu3": self.law.values,
+            "eqmu3_stderr": self.law.stderr,
+            "eqmu3_relative_rms": self.law.residual_rms,
+            "Pe_range": [float(self.Pe[0]), float(self.Pe[-1])],
+        }
+
+
+@dataclass(frozen=True)
+class ForwardCalibration:
+    """Result of :func:`forward_calibration`."""
+
+    settings: ForwardSettings
+    states: tuple[PhiCalibration, ...]
+    M: float  #: geometric mean of the liquid states' eqmu3 M (nan if none)
+    M_stderr: float
+
+    @property
+    def reference(self) -> PhiCalibration:
+        """The state whose law is the result (``settings.reference_phi()``)."""
+        ref = self.settings.reference_phi()
+        return next(s for s in self.states if s.phi == ref)
+
+    @property
+    def worst_rms(self) -> float:
+        """Largest relative RMS of the eqmu2 and eqmu3 fits over all states."""
+        return max(max(s.rms, s.law.residual_rms) for s in self.states)
+
+    def law_parameters(self, base: LawParameters | None = None, pressure: float = 100.0) -> LawParameters:
+        """The calibrated law eqmu3 as a parameter set, grain data from ``base`` (glass beads).
+
+        ``Gamma`` is the structural relaxation rate at ``base.packing_fraction`` in SI units at
+        the reference ``pressure`` [Pa] (0 at or above phi_g; see :meth:`gamma_si`).
+        """
+        base = base or GLASS_BEADS
+        v = self.reference.law.values
+        gam = self.gamma_si(base, pressure, base.packing_fraction)
+        return base.replace(
+            law="dry",
+            mu1=v["mu1"],
+            mu2=v["mu2"],
+            I0=v["I0"],
+            M=0.0 if math.isnan(self.M) else self.M,
+            Gamma=gam,
+            name=f"mct-eps{self.settings.eps:g}",
+            source="forward calibration against the embedded schematic MCT solver",
+        )
+
+    def gamma_si(self, grains: LawParameters, pressure: float, phi: float) -> float:
+        """Gamma [1/s] at packing fraction ``phi`` for real grains at ``pressure`` [Pa].
+
+        The Bagnold closure fixes the temperature: ``T = P/(n P_B)`` with ``P_B = P/(nT)`` the
+        solver's reduced Bagnold pressure, ``n = 6 phi/(pi d^3)``; then
+        ``omega_c = 24 phi chi sqrt(T/(pi m))/d`` and ``Gamma = Gamma_reduced * omega_c``.
+        Interpolated (log Gamma, linear phi) between the calibrated states; 0 in the glass.
+        """
+        chk.positive("pressure", pressure)
+        liquid = [s for s in self.states if not s.glass]
+        phi_g = glass_transition_packing_fraction(self.settings.eps)
+        if phi >= phi_g or not liquid:
+            return 0.0
+        phis = np.array([s.phi for s in liquid])
+        lg = np.log([s.Gamma for s in liquid])
+        lp = np.log([s.P_B for s in liquid])
+        if not phis.min() <= phi <= phis.max():
+            raise ValueError(
+                f"phi={phi!r} lies outside the calibrated liquid states [{phis.min()}, {phis.max()}]"
+            )
+        g_red = math.exp(float(np.interp(phi, phis, lg)))
+        p_red = math.exp(float(np.interp(phi, phis, lp)))
+        return g_red * omega_c_si(phi, pressure / p_red, grains.grain_diameter, grains.grain_density,
+                                  self.settings.model.get("chi", "pade45"))
+
+    def provenance(self, base: LawParameters | None = None, pressure: float = 100.0) -> dict[str, Any]:
+        """JSON-ready record of how the parameters were made, with errors and Gamma(phi)."""
+        base = base or GLASS_BEADS
+        table = []
+        for s in self.states:
+            row = {"phi": s.phi, "Gamma_reduced": s.Gamma}
+            row["Gamma_SI_per_s"] = (
+                0.0 if s.glass else s.Gamma * omega_c_si(
+                    s.phi, pressure / s.P_B, base.grain_diameter, base.grain_density,
+                    self.settings.model.get("chi", "pade45"))
+            )
+            table.append(row)
+        fit = self.reference.law
+        return {
+            "kind": "forward calibration against the schematic MCT solver",
+            "fitted": [
+                f"mu1, mu2, I0: eqmu3 fitted to the solver's flow curve at phi_ref={fit_phi(self)}",
+                "M: geometric mean of eqmu3 fits of the liquid states (phi < phi_g)",
+            ],
+            "predicted": ["Gamma(phi): the quiescent correlator's final decay rate"],
+            "values": {k: v for k, v in fit.values.items() if k != "M"} | {"M": self.M},
+            "stderr": {k: v for k, v in fit.stderr.items() if k != "M"} | {"M": self.M_stderr},
+            "reference_relative_rms": fit.residual_rms,
+            "worst_relative_rms": self.worst_rms,
+            "Gamma_of_phi": table,
+            "Gamma_SI_reference": {
+                "pressure_Pa": pressure,
+                "grain_diameter_m": base.grain_diameter,
+                "grain_density_kg_m3": base.grain_density,
+                "closure": "Bagnold (P_D = 0) temperature at that pressure",
+            },
+            "states": [s.summary() for s in self.states],
+            "settings": self.settings.to_dict(),
+        }
+
+
+def fit_phi(fc: ForwardCalibration) -> float:
+    """The reference packing fraction of a forward calibration."""
+    return fc.settings.reference_phi()
+
+
+def omega_c_si(phi: float, temperature: float, d: float, rho_p: float, chi: str = "pade45") -> float:
+    """Enskog collision frequency [1/s] of grains of diameter ``d``, density ``rho_p`` at ``T`` [J]."""
+    mass = rho_p * math.pi * d**3 / 6.0
+    return 24.0 * phi * float(contact_value(phi, chi)) * math.sqrt(temperature / (math.pi * mass)) / d
+
+
+def temperature_si(phi: float, pressure: float, reduced_pressure: float, d: float) -> float:
+    """``T = P/(n * P/(nT))`` [J] with ``n = 6 phi/(pi d^3)``."""
+    n = 6.0 * phi / (math.pi * d**3)
+    return pressure / (n * reduced_pressure)
+
+
+# -- eqmu2 on a flow curve --------------------------------------------------------------------
+
+
+def _eqmu2(p: dict[str, float], Pe: np.ndarray, Gamma: float) -> np.ndarray:
+    wi = np.full_like(Pe, np.inf) if Gamma == 0.0 else Pe / Gamma
+    m2b = 0.0 if math.isnan(p["M2b"]) else p["M2b"]
+    return np.asarray(laws.mu_two_term(Pe, wi, p["M1a"], p["M2a"], p["M1b"], m2b))
+
+
+def fit_eqmu2(
+    Pe: np.ndarray, mu: np.ndarray, Gamma: float
+) -> tuple[dict[str, float], dict[str, float], float]:
+    """Fit eqmu2 ``M1a/(1 + M2a/Pe) + M1b/(1 + M2b/Wi)`` with ``Wi = Pe/Gamma`` to a flow curve.
+
+    Scales are fitted in log space (the curve spans many decades); relative residuals. In the
+    glass (``Gamma = 0``) ``M2b`` is undetermined and returned as nan.
+    Returns (values, standard errors, relative RMS).
+    """
+    Pe = np.asarray(Pe, dtype=float)
+    mu = np.asarray(mu, dtype=float)
+    glass = Gamma == 0.0
+    lp = np.log(Pe)
+
+    def unpack(th: np.ndarray) -> dict[str, float]:
+        d = {"M1a": th[0], "M2a": math.exp(th[1]), "M1b": th[2], "M2b": math.nan}
+        if not glass:
+            d["M2b"] = math.exp(th[3]) / Gamma  # fitted as the Pe scale M2b*Gamma
+        return d
+
+    def residual(th: np.ndarray) -> np.ndarray:
+        return _eqmu2(unpack(th), Pe, Gamma) / mu - 1.0
+
+    span = mu.max() - mu.min()
+    starts = []
+    for q in (0.25, 0.5, 0.75):
+        th = [max(span, 1e-3), float(np.quantile(lp, 0.8)), max(mu.min(), 1e-4)]
+        if not glass:
+            th = [max(mu.max() - mu.max() * 0.6, 1e-3), float(np.quantile(lp, 0.9)), mu.max() * 0.6,
+                  float(np.quantile(lp, q))]
+        starts.append(np.array(th))
+    lo = [0.0, lp.min() - 10.0, 0.0] + ([] if glass else [lp.min() - 10.0])
+    hi = [10.0, lp.max() + 10.0, 10.0] + ([] if glass else [lp.max() + 10.0])
+    best = None
+    for x0 in starts:
+        x0 = np.clip(x0, np.array(lo) + 1e-9, np.array(hi) - 1e-9)
+        sol = least_squares(residual, x0, bounds=(lo, hi), x_scale="jac", xtol=1e-12, ftol=1e-12)
+        if best is None or sol.cost < best.cost:
+            best = sol
+    assert best is not None
+    th = best.x
+    dof = max(Pe.size - th.size, 1)
+    s2 = float(np.sum(best.fun**2)) / dof
+    try:
+        cov = np.linalg.inv(best.jac.T @ best.jac) * s2
+        se_th = np.sqrt(np.clip(np.diag(cov), 0.0, np.inf))
+    except np.linalg.LinAlgError:
+        se_th = np.full(th.size, np.inf)
+    vals = unpack(th)
+    se = {"M1a": se_th[0], "M2a": vals["M2a"] * se_th[1], "M1b": se_th[2], "M2b": math.nan}
+    if not glass:
+        se["M2b"] = vals["M2b"] * se_th[3]
+    rms = float(np.sqrt(np.mean(best.fun**2)))
+    return {k: float(v) for k, v in vals.items()}, {k: float(v) for k, v in se.items()}, rms
+
+
+# -- the sweep -------------------------------------------------------------------------------
+
+
+def _state_task(args: tuple[float, float, dict[str, Any]]) -> tuple[float, float, float, float, float, float]:
+    phi, eps, model = args
+    pe, _sigma, pressure, mu, inertial = bagnold_state(phi, eps, **model)
+    gamma = _gamma_rate(phi, eps, **model)
+    return phi, gamma, pe, mu, inertial, pressure
+
+
+def _point_task(args: tuple[float, float, float, dict[str, Any]]) -> tuple[float, float]:
+    phi, eps, pe, model = args
+    return ITTModel(**model).stress_pressure(phi, eps, pe)
+
+
+def bagnold_points(
+    settings: ForwardSettings, executor: Executor | str | None = None, quiet: bool | None = None
+) -> list[tuple[float, float, float, float, float, float]]:
+    """``(phi, Gamma, Pe_B, mu_B, I_B, P_B)`` for every packing fraction of ``settings``."""
+    tasks = [(phi, settings.eps, settings.model) for phi in settings.packing_fractions()]
+    return sweep_map(_state_task, tasks, executor, label="Bagnold states", quiet=quiet)
+
+
+def forward_calibration(
+    settings: ForwardSettings | None = None,
+    executor: Executor | str | None = None,
+    quiet: bool | None = None,
+) -> ForwardCalibration:
+    """Run the forward calibration (module docstring). ``executor``: see :mod:`constitutive.sweep`."""
+    settings = settings or ForwardSettings()
+    points = bagnold_points(settings, executor, quiet)
+    grids = {
+        p[0]: np.logspace(
+            math.log10(p[2]) - settings.decades, math.log10(p[2]) + settings.beyond, settings.n_pe
+        )
+        for p in points
+    }
+    tasks = [(phi, settings.eps, float(pe), settings.model) for phi, g in grids.items() for pe in g]
+    flat = sweep_map(_point_task, tasks, executor, label="flow curves", quiet=quiet)
+    states = []
+    k = 0
+    chi = settings.model.get("chi", "pade45")
+    for phi, gamma, pe_b, mu_b, i_b, p_b in points:
+        pe = grids[phi]
+        sig = np.array([r[0] for r in flat[k : k + pe.size]])
+        pres = np.array([r[1] for r in flat[k : k + pe.size]])
+        k += pe.size
+        mu = sig / pres
+        inertial = pe * 24.0 * float(contact_value(phi, chi)) * np.sqrt(phi / (math.pi * pres))
+        vals, se, rms = fit_eqmu2(pe, mu, gamma)
+        law = fit_eqmu3(pe, inertial, mu, gamma, vals)
+        states.append(
+            PhiCalibration(phi, gamma == 0.0, gamma, pe_b, mu_b, i_b, p_b, pe, mu, inertial, pres,
+                           vals, se, rms, law)
+        )
+    liquid = [s for s in states if not s.glass]
+    if liquid:
+        logs = np.log([s.law.values["M"] for s in liquid])
+        M = float(math.exp(logs.mean()))
+        M_se = float(M * logs.std(ddof=1) / math.sqrt(len(logs))) if len(logs) > 1 else math.nan
+    else:
+        M, M_se = math.nan, math.nan
+    return ForwardCalibration(settings, tuple(states), M, M_se)
+
+
+def fit_eqmu3(
+    Pe: np.ndarray, I: np.ndarray, mu: np.ndarray, Gamma: float, eqmu2: dict[str, float]
+) -> FitResult:
+    """eqmu3 fitted to a flow curve in terms of I (Wi = Pe/Gamma), seeded by its eqmu2 fit."""
+    ratio = float(np.interp(math.log(eqmu2["M2a"]), np.log(Pe), I / Pe))
+    init = {"mu1": eqmu2["M1b"], "mu2": min(eqmu2["M1b"] + eqmu2["M1a"], 1.99), "I0": eqmu2["M2a"] * ratio}
+    wi = None
+    if Gamma > 0.0:
+        init["M"] = eqmu2["M2b"]
+        wi = Pe / Gamma
+    data = CalibrationData("I", np.asarray(I), np.asarray(mu), wi, source="MCT flow curve")
+    return fit_law(data, initial=init)

@@ -1,0 +1,247 @@
+"""Time-doubling (decimation) solver of a scalar memory equation.
+
+The scheme is that of Fuchs, Goetze, Hofacker & Latz, J. Phys.: Condens. Matter 3, 5047 (1991):
+the equation is discretised on a block of ``n_block`` equidistant points; once the block is
+full, every second point is dropped (the integrals over neighbouring intervals are merged), the
+step doubles and the second half of the block is solved again. Memory is O(n_block) whatever the
+final time; the grid reaches ``t_max`` after about ``log2(t_max/t0)`` doublings.
+
+This module knows nothing of physics. It solves
+
+    alpha*F'' + beta*F' + gamma*F + int_0^t K(t - s) F'(s) ds = 0,   F(0) = 1, F'(0) = 0,
+
+for a kernel of the canonical form ``K(t) = e(t) * (c0 + c1*F(t) + c2*F(t)^2)`` with a time
+envelope ``e`` chosen by code (see :class:`KernelForm`). Every schematic kernel of
+:mod:`constitutive.mct.kernels` reduces to this form.
+
+Numerics. The unknown is stored as ``U = 1 - F`` (which obeys the same equation with the
+right-hand side ``gamma`` and ``U(0) = 0``), so that the tiny early-time deviations from 1
+(``~ gamma t^2/2`` at ``t = 1e-9``) are not lost to round-off. With ``tbar = t_{i//2}`` the
+memory integral is split as
+
+    C_i = sum_{k=1}^{ibar} (U_k - U_{k-1}) dK_{i-k+1} + sum_{k=1}^{i-ibar} (K_k - K_{k-1}) dU_{i-k+1}
+          + K_0 U_i - K_{i-ibar} U_{ibar}
+
+with the interval means ``dX_j = (1/h) int_{t_{j-1}}^{t_j} X dt`` (trapezoid on the finest block,
+exact averages under decimation). Derivatives are second-order backward differences. The implicit
+equation for ``U_i`` is solved by Newton's method; failure to converge within ``max_iterations``
+raises :class:`ConvergenceError`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from constitutive import _checks as chk
+
+#: Envelope codes understood by the compiled core.
+ENVELOPE_CONSTANT = 0  # e(t) = 1
+ENVELOPE_LORENTZIAN = 1  # e(t) = 1/(1 + (t/s)^2)
+ENVELOPE_GAUSSIAN = 2  # e(t) = exp(-(t/s)^2)
+ENVELOPE_EXPONENTIAL = 3  # e(t) = exp(-t/s)
+
+
+class ConvergenceError(RuntimeError):
+    """The implicit step of the time-doubling scheme did not converge."""
+
+
+@dataclass(frozen=True)
+class KernelForm:
+    """Canonical kernel ``K(t) = e(t) * (c0 + c1 F + c2 F^2)`` handed to the compiled core.
+
+    ``envelope`` is one of the ``ENVELOPE_*`` codes and ``scale`` its time scale ``s``
+    (``inf`` makes every envelope equal to 1).
+    """
+
+    c0: float
+    c1: float
+    c2: float
+    envelope: int = ENVELOPE_CONSTANT
+    scale: float = math.inf
+
+
+@dataclass(frozen=True)
+class TimeDoublingSolver:
+    """Parameters of the time-doubling scheme.
+
+    ``n_block``: points per block (a multiple of 4, >= 16); half of them are kept at each doubling.
+    ``t0``: the first (finest) step, in the reduced time of the equation. ``t_max``: the grid is
+    extended until its last point reaches at least ``t_max``. ``tol``: absolute tolerance of the
+    Newton iteration on ``F`` at each point; ``max_iterations`` its iteration cap.
+    """
+
+    n_block: int = 512
+    t_max: float = 1e10
+    t0: float = 1e-9
+    tol: float = 1e-12
+    max_iterations: int = 50
+
+    def __post_init__(self) -> None:
+        n = self.n_block
+        if not isinstance(n, int | np.integer) or n < 16 or n % 4:
+            raise ValueError(f"n_block must be an integer multiple of 4 and >= 16, got {n!r}")
+        chk.positive("t0", self.t0)
+        chk.positive("t_max", self.t_max)
+        if not self.t_max > self.t0:
+            raise ValueError(f"t_max must exceed the first step t0={self.t0!r}, got {self.t_max!r}")
+        chk.positive("tol", self.tol)
+        m = self.max_iterations
+        if not isinstance(m, int | np.integer) or m < 1:
+            raise ValueError(f"max_iterations must be an integer >= 1, got {m!r}")
+
+    def n_doublings(self) -> int:
+        """Number of doublings after the first block needed to reach ``t_max``."""
+        t_first = (self.n_block - 1) * self.t0
+        if t_first >= self.t_max:
+            return 0
+        return int(math.ceil(math.log2(self.t_max / t_first)))
+
+
+@numba.njit(cache=True)
+def _envelope(t: float, code: int, scale: float) -> float:
+    if code == ENVELOPE_CONSTANT or not math.isfinite(scale):
+        return 1.0
+    x = t / scale
+    if code == ENVELOPE_LORENTZIAN:
+        return 1.0 / (1.0 + x * x)
+    if code == ENVELOPE_GAUSSIAN:
+        return math.exp(-x * x)
+    return math.exp(-x)
+
+
+@numba.njit(cache=True)
+def _solve_core(
+    alpha: float,
+    beta: float,
+    gamma: float,
+    c0: float,
+    c1: float,
+    c2: float,
+    env_code: int,
+    env_scale: float,
+    n_block: int,
+    h0: float,
+    n_doublings: int,
+    tol: float,
+    max_iterations: int,
+):
+    """Compiled scheme; returns ``(t, F, status, t_fail)`` (status 0 on success)."""
+    nb = n_block
+    half = nb // 2
+    n_out = nb + half * n_doublings
+    t_out = np.empty(n_out)
+    f_out = np.empty(n_out)
+    U = np.zeros(nb)
+    K = np.zeros(nb)
+    dU = np.zeros(nb)
+    dK = np.zeros(nb)
+    h = h0
+    # short-time expansion on the first half of the first block
+    for i in range(half):
+        t = i * h
+        if alpha > 0.0:
+            u = 0.5 * gamma / alpha * t * t
+        else:
+            u = gamma / beta * t
+        U[i] = u
+        f = 1.0 - u
+        K[i] = _envelope(t, env_code, env_scale) * (c0 + f * (c1 + c2 * f))
+        if i > 0:
+            dU[i] = 0.5 * (U[i] + U[i - 1])
+            dK[i] = 0.5 * (K[i] + K[i - 1])
+        t_out[i] = t
+        f_out[i] = f
+    n_written = half
+    for block in range(n_doublings + 1):
+        if block > 0:
+            # decimation: keep every second point, merge interval means
+            for j in range(1, half):
+                dU[j] = 0.5 * (dU[2 * j - 1] + dU[2 * j])
+                dK[j] = 0.5 * (dK[2 * j - 1] + dK[2 * j])
+                U[j] = U[2 * j]
+                K[j] = K[2 * j]
+            h *= 2.0
+        a_lin = 2.0 * alpha / (h * h) + 1.5 * beta / h + gamma + dK[1]
+        b_lin = dU[1]
+        for i in range(half, nb):
+            t = i * h
+            ibar = i // 2
+            d = alpha * (-5.0 * U[i - 1] + 4.0 * U[i - 2] - U[i - 3]) / (h * h)
+            d += beta * (-4.0 * U[i - 1] + U[i - 2]) / (2.0 * h)
+            d += K[i - 1] * (U[1] - dU[1]) + U[i - 1] * (K[1] - dK[1]) - K[i - ibar] * U[ibar]
+            for k in range(2, ibar + 1):
+                d += (U[k] - U[k - 1]) * dK[i - k + 1]
+            for k in range(2, i - ibar + 1):
+                d += (K[k] - K[k - 1]) * dU[i - k + 1]
+            env = _envelope(t, env_code, env_scale)
+            x = U[i - 1]
+            converged = False
+            for _ in range(max_iterations):
+                f = 1.0 - x
+                kf = env * (c0 + f * (c1 + c2 * f))
+                dkf = env * (c1 + 2.0 * c2 * f)
+                g = a_lin * x + b_lin * kf + d - gamma
+                dg = a_lin - b_lin * dkf
+                step = g / dg
+                x -= step
+                # converged: Newton step below tol, or residual at round-off level (near the
+                # glass transition dg -> 0 and the step amplifies round-off)
+                scale = abs(a_lin * x) + abs(b_lin * kf) + abs(d) + gamma
+                if abs(step) <= tol or abs(g) <= 1e-15 * scale:
+                    converged = True
+                    break
+            if not converged or not math.isfinite(x):
+                return t_out[:n_written], f_out[:n_written], 1, t
+            U[i] = x
+            f = 1.0 - x
+            K[i] = env * (c0 + f * (c1 + c2 * f))
+            dU[i] = 0.5 * (U[i] + U[i - 1])
+            dK[i] = 0.5 * (K[i] + K[i - 1])
+            t_out[n_written] = t
+            f_out[n_written] = f
+            n_written += 1
+    return t_out, f_out, 0, 0.0
+
+
+def solve_canonical(
+    alpha: float,
+    beta: float,
+    gamma: float,
+    kernel: KernelForm,
+    solver: TimeDoublingSolver,
+    *,
+    compiled: bool = True,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Run the scheme for the canonical kernel; returns the grid ``t`` and ``F(t)``.
+
+    ``compiled=False`` runs the same algorithm as plain Python/numpy (for benchmarks only).
+    Raises :class:`ConvergenceError` if a Newton iteration does not converge.
+    """
+    core = _solve_core if compiled else _solve_core.py_func
+    t, f, status, t_fail = core(
+        float(alpha),
+        float(beta),
+        float(gamma),
+        float(kernel.c0),
+        float(kernel.c1),
+        float(kernel.c2),
+        int(kernel.envelope),
+        float(kernel.scale),
+        int(solver.n_block),
+        float(solver.t0),
+        solver.n_doublings(),
+        float(solver.tol),
+        int(solver.max_iterations),
+    )
+    if status != 0:
+        raise ConvergenceError(
+            f"time-doubling step did not converge at t={t_fail:.6g} within "
+            f"max_iterations={solver.max_iterations} (tol={solver.tol:g}); "
+            "increase max_iterations or tol, or decrease t0/increase n_block"
+        )
+    return t, f

@@ -1,0 +1,210 @@
+"""``granular-rheology mct``: solve the schematic MCT model (a thin layer over constitutive.mct).
+
+Subcommands:
+  correlator  one correlator from raw couplings v1, v2 (CSV of t, Phi; JSON summary)
+  state       one granular state (phi, eps) at a Peclet number (0: quiescent)
+  flow-curve  sigma, P, mu, I over a logarithmic range of Pe at fixed (phi, eps)
+  bagnold     the Bagnold state (P_D = 0) of (phi, eps)
+``--plot FILE`` draws Phi(t) on a logarithmic time axis (correlator, state).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from constitutive import mct
+
+
+def _write_csv(path: str | None, columns: Mapping[str, Sequence[float]]) -> None:
+    names = list(columns)
+    rows = zip(*(np.asarray(columns[n], dtype=float) for n in names), strict=True)
+    fh = sys.stdout if path in (None, "-") else open(path, "w", newline="")  # noqa: SIM115
+    try:
+        w = csv.writer(fh)
+        w.writerow(names)
+        for r in rows:
+            w.writerow([repr(float(x)) for x in r])
+    finally:
+        if fh is not sys.stdout:
+            fh.close()
+
+
+def _write_json(path: str | None, data: Mapping[str, object]) -> None:
+    if path:
+        Path(path).write_text(json.dumps(data, indent=2, default=float) + "\n")
+
+
+def _plot(path: str, sol: mct.CorrelatorSolution, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    m = sol.t > 0
+    ax.semilogx(sol.t[m], sol.phi[m])
+    ax.set_xlabel("t (reduced)")
+    ax.set_ylabel("Phi(t)")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _summary(sol: mct.CorrelatorSolution) -> dict[str, float]:
+    return {
+        "plateau": sol.plateau,
+        "tau_alpha": sol.tau_alpha,
+        "tau_level": sol.tau_level,
+        "integral_phi": sol.integrate(),
+        "t_max": float(sol.t[-1]),
+        "n_points": float(len(sol.t)),
+    }
+
+
+def _model(args: argparse.Namespace) -> mct.ITTModel:
+    return mct.ITTModel(
+        v_sigma=args.v_sigma,
+        v_P=args.v_P,
+        gamma_c=args.gamma_c,
+        advection=args.advection,
+        scale=args.scale,
+        v2=args.v2,
+        solvent_damping=args.solvent_damping,
+        n_block=args.n_block,
+        t_max=args.t_max,
+        cache_dir=args.cache_dir,
+    )
+
+
+def _run_correlator(args: argparse.Namespace) -> int:
+    sol = mct.solve_correlator(
+        args.v1,
+        args.v2,
+        dynamics=args.dynamics,
+        nu=args.nu,
+        omega2=args.omega2,
+        shear_rate=args.shear_rate,
+        gamma_c=args.gamma_c,
+        advection=args.advection,
+        n_block=args.n_block,
+        t_max=args.t_max,
+        cache_dir=args.cache_dir,
+    )
+    _write_csv(args.out, {"t": sol.t, "phi": sol.phi})
+    _write_json(args.json, {"v1": args.v1, "v2": args.v2, **_summary(sol)})
+    if args.plot:
+        _plot(args.plot, sol, f"v1={args.v1:g}, v2={args.v2:g}")
+    return 0
+
+
+def _run_state(args: argparse.Namespace) -> int:
+    model = _model(args)
+    m = model.mapping(args.phi, args.eps)
+    sol = model.correlator(args.phi, args.eps, args.pe)
+    info: dict[str, object] = {
+        "phi": args.phi,
+        "eps": args.eps,
+        "Pe": args.pe,
+        "phi_g": m.phi_g,
+        "separation": m.separation,
+        "v1": m.v1,
+        "v2": m.v2,
+        "A": m.A,
+        "nu": m.nu,
+        "omega2": m.omega2,
+        **_summary(sol),
+    }
+    if args.pe > 0:
+        sigma, pressure = model.stress_pressure(args.phi, args.eps, args.pe)
+        info.update(sigma=sigma, pressure=pressure, mu=sigma / pressure)
+    _write_csv(args.out, {"t": sol.t, "phi": sol.phi})
+    _write_json(args.json, info)
+    if args.plot:
+        _plot(args.plot, sol, f"phi={args.phi:g}, eps={args.eps:g}, Pe={args.pe:g}")
+    return 0
+
+
+def _run_flow_curve(args: argparse.Namespace) -> int:
+    pe = np.logspace(np.log10(args.pe_min), np.log10(args.pe_max), args.n)
+    fields = _model(args).__dict__
+    fc = mct.flow_curve(args.phi, args.eps, pe, **fields)
+    _write_csv(args.out, fc.as_columns())
+    _write_json(
+        args.json, {"phi": args.phi, "eps": args.eps, **{k: v.tolist() for k, v in fc.as_columns().items()}}
+    )
+    return 0
+
+
+def _run_bagnold(args: argparse.Namespace) -> int:
+    fields = _model(args).__dict__
+    pe, sigma, pressure, mu, inertial = mct.bagnold_state(args.phi, args.eps, **fields)
+    row = {"Pe": [pe], "sigma": [sigma], "pressure": [pressure], "mu": [mu], "I": [inertial]}
+    _write_csv(args.out, row)
+    _write_json(args.json, {"phi": args.phi, "eps": args.eps, **{k: v[0] for k, v in row.items()}})
+    return 0
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--gamma-c", type=float, default=0.1, help="strain scale of advection")
+    p.add_argument("--advection", choices=("lorentzian", "gaussian"), default="lorentzian")
+    p.add_argument("--n-block", type=int, default=512, help="points per block")
+    p.add_argument("--t-max", type=float, default=1e12, help="last time (reduced)")
+    p.add_argument("--cache-dir", default=None, help="on-disk correlator cache")
+    p.add_argument("--out", default=None, help="CSV output (default stdout)")
+    p.add_argument("--json", default=None, help="JSON summary output")
+
+
+def _granular(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--phi", type=float, required=True, help="packing fraction")
+    p.add_argument("--eps", type=float, default=0.85, help="restitution (paper: 0.85)")
+    p.add_argument("--scale", type=float, default=1.0, help="phi-mapping scale")
+    p.add_argument("--v2", type=float, default=2.0, help="F12 coupling v2")
+    p.add_argument("--solvent-damping", type=float, default=0.0, help="Stokes damping / omega_c")
+    p.add_argument("--v-sigma", type=float, default=400.0, help="stress vertex")
+    p.add_argument("--v-P", dest="v_P", type=float, default=400.0, help="pressure vertex")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``mct`` parser and its subcommands."""
+    parser = subparsers.add_parser("mct", help="schematic mode-coupling solver with ITT rheology")
+    sub = parser.add_subparsers(dest="mct_command", metavar="MODE", required=True)
+
+    p = sub.add_parser("correlator", help="one correlator from couplings v1, v2")
+    p.add_argument("--v1", type=float, required=True)
+    p.add_argument("--v2", type=float, required=True)
+    p.add_argument("--dynamics", choices=("brownian", "newtonian"), default="brownian")
+    p.add_argument("--nu", type=float, default=1.0)
+    p.add_argument("--omega2", type=float, default=1.0)
+    p.add_argument("--shear-rate", type=float, default=0.0)
+    p.add_argument("--plot", default=None, help="PNG of Phi(t) on a log time axis")
+    _common(p)
+    p.set_defaults(func=_run_correlator)
+
+    p = sub.add_parser("state", help="one granular state (phi, eps, Pe)")
+    _granular(p)
+    p.add_argument("--pe", type=float, default=0.0, help="Peclet number (0: quiescent)")
+    p.add_argument("--plot", default=None, help="PNG of Phi(t) on a log time axis")
+    _common(p)
+    p.set_defaults(func=_run_state)
+
+    p = sub.add_parser("flow-curve", help="sigma, P, mu, I over a range of Pe")
+    _granular(p)
+    p.add_argument("--pe-min", type=float, default=1e-8)
+    p.add_argument("--pe-max", type=float, default=1e-2)
+    p.add_argument("--n", type=int, default=40, help="number of Pe values")
+    _common(p)
+    p.set_defaults(func=_run_flow_curve)
+
+    p = sub.add_parser("bagnold", help="Bagnold state (P_D = 0) of (phi, eps)")
+    _granular(p)
+    _common(p)
+    p.set_defaults(func=_run_bagnold)

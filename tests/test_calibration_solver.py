@@ -1,0 +1,106 @@
+"""Forward and inverse calibration of the law against the embedded MCT solver (issue 4)."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from constitutive.calibration.forward import ForwardSettings, forward_calibration
+from constitutive.calibration.inverse import inverse_calibration
+from constitutive.mct import glass_transition_packing_fraction
+from constitutive.params import GLASS_BEADS, LawParameters
+
+EPS = 0.85  # the paper's restitution coefficient (Figs. 1-5)
+
+
+@pytest.fixture(scope="module")
+def forward():
+    return forward_calibration(ForwardSettings(eps=EPS), executor=None, quiet=True)
+
+
+def test_sweep_brackets_the_glass_transition(forward):
+    phi_g = glass_transition_packing_fraction(EPS)
+    assert any(s.phi < phi_g for s in forward.states) and any(s.phi > phi_g for s in forward.states)
+    # Gamma > 0 in the liquid, exactly 0 in the glass (no final decay of the quiescent correlator)
+    for s in forward.states:
+        assert (s.Gamma == 0.0) == (s.phi >= phi_g)
+    # structural relaxation slows down on approach to phi_g
+    liquid = sorted((s for s in forward.states if not s.glass), key=lambda s: s.phi)
+    assert all(a.Gamma > b.Gamma for a, b in zip(liquid, liquid[1:], strict=False))
+
+
+def test_fitted_law_reproduces_solver_within_five_percent_over_seven_decades(forward):
+    # paper Fig. 5: eqmu2 fits of GITT flow curves; here eqmu2 (in Pe) and eqmu3 (in I, Wi)
+    for s in forward.states:
+        assert math.log10(s.Pe[-1] / s.Pe[0]) >= 7.0
+        assert s.Pe[-1] == pytest.approx(s.Pe_B, rel=1e-12)  # the range ends at the Bagnold point
+        rms2 = float(np.sqrt(np.mean((s.model_mu(s.Pe) / s.mu - 1) ** 2)))
+        rms3 = float(np.sqrt(np.mean((s.law_mu() / s.mu - 1) ** 2)))
+        assert rms2 == pytest.approx(s.rms, rel=1e-6)
+        assert rms2 < 0.05, (s.phi, rms2)
+        assert rms3 < 0.05, (s.phi, rms3)
+
+
+def test_glass_has_a_yield_plateau_and_liquid_none(forward):
+    # Fig. 2: mu -> finite plateau as Pe -> 0 above phi_g, mu -> 0 below
+    for s in forward.states:
+        if s.glass:
+            assert s.mu[0] > 0.05
+        else:
+            assert s.mu[0] < 0.1 * s.mu[-1]
+
+
+def test_parameter_file_says_how_to_reproduce_it(forward, tmp_path):
+    params = forward.law_parameters()
+    f = params.save(tmp_path / "mct.json", provenance=forward.provenance())
+    assert LawParameters.load(f) == params
+    doc = json.loads(f.read_text())
+    prov = doc["provenance"]
+    assert prov["settings"]["eps"] == EPS and prov["settings"]["model"]["v_sigma"] > 0
+    assert {"mu1", "mu2", "I0", "M"} <= set(prov["stderr"])
+    assert len(prov["Gamma_of_phi"]) == len(forward.states)
+    assert all(r["Gamma_SI_per_s"] >= 0 for r in prov["Gamma_of_phi"])
+    # re-running the recorded settings reproduces the numbers
+    again = forward_calibration(
+        ForwardSettings(
+            eps=prov["settings"]["eps"], phis=tuple(prov["settings"]["phis"]),
+            decades=prov["settings"]["decades"], n_pe=prov["settings"]["n_pe"],
+            model=prov["settings"]["model"],
+        ),
+        executor="serial", quiet=True,
+    )
+    assert again.law_parameters() == params
+
+
+def test_local_dask_cluster_gives_the_same_result_as_the_local_pool():
+    distributed = pytest.importorskip("distributed")
+    settings = ForwardSettings(eps=EPS, phis=(0.49, 0.55), n_pe=8, decades=7.0)
+    pool = forward_calibration(settings, executor=None, quiet=True)
+    with distributed.Client(processes=False, n_workers=2, threads_per_worker=1,
+                            dashboard_address=None) as client:
+        dask = forward_calibration(settings, executor=client.get_executor(), quiet=True)
+    for a, b in zip(pool.states, dask.states, strict=True):
+        np.testing.assert_array_equal(a.mu, b.mu)
+
+
+def test_inverse_calibration_reproduces_the_glass_bead_law_within_two_percent():
+    # target: Jop, Forterre & Pouliquen (2006): mu1 = tan 20.9, mu2 = tan 32.76, I0 = 0.279
+    r = inverse_calibration(GLASS_BEADS, ForwardSettings(eps=EPS), quiet=True)
+    assert r.max_relative_error < 0.02
+    law = r.law_parameters()
+    assert law.mu1 == pytest.approx(GLASS_BEADS.mu1, rel=0.02)
+    assert law.mu2 == pytest.approx(GLASS_BEADS.mu2, rel=0.02)
+    assert law.I0 == pytest.approx(GLASS_BEADS.I0, rel=0.02)
+    prov = r.provenance()
+    assert set(prov["fitted"]["targets"]) == {"mu1", "mu2", "I0"}
+    assert "M" in prov["predicted"] and "Gamma_of_phi" in prov["predicted"]
+
+
+def test_bad_settings_are_rejected():
+    with pytest.raises(ValueError, match="eps"):
+        ForwardSettings(eps=1.0)
+    with pytest.raises(ValueError, match="n_pe"):
+        ForwardSettings(n_pe=3)
+    with pytest.raises(ValueError, match="phi_ref"):
+        ForwardSettings(phis=(0.5, 0.55), phi_ref=0.6)
