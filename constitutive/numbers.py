@@ -186,3 +186,24 @@ def peclet_from_inertial_number(
     p = chk.packing_fraction("phi", phi)
     pr = chk.positive("reduced_pressure", reduced_pressure)
     return chk.scalar_or_array(ii * np.sqrt(math.pi * pr / p) / (24.0 * contact_value(p, chi)))
+
+
+def viscous_number_from_peclet(
+    Pe: ArrayLike,
+    phi: ArrayLike,
+    reduced_pressure: ArrayLike,
+    solvent_damping: ArrayLike,
+    chi: str = "pade45",
+) -> Float:
+    """``J = (32/pi) nu_S phi chi^2 Pe / (P/(nT))`` for a solvent of Stokes damping ``nu_S``.
+
+    ``nu_S = 3 pi eta_f d/(m omega_c)`` is the Stokes damping in units of ``omega_c`` (the MCT
+    solver's ``solvent_damping``). With ``m omega_c^2 = 576 phi^2 chi^2 T/(pi d^2)`` (Enskog) and
+    ``n = 6 phi/(pi d^3)``, ``J = eta_f gdot/P`` becomes this closed form in reduced variables.
+    """
+    pe = chk.nonnegative("Pe", Pe)
+    p = chk.packing_fraction("phi", phi)
+    pr = chk.positive("reduced_pressure", reduced_pressure)
+    nu = chk.nonnegative("solvent_damping", solvent_damping)
+    chi_v = contact_value(p, chi)
+    return chk.scalar_or_array(32.0 / math.pi * nu * p * chi_v * chi_v * pe / pr)

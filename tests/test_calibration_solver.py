@@ -104,3 +104,14 @@ def test_bad_settings_are_rejected():
         ForwardSettings(n_pe=3)
     with pytest.raises(ValueError, match="phi_ref"):
         ForwardSettings(phis=(0.5, 0.55), phi_ref=0.6)
+
+
+def test_suspension_calibration_fits_mu_J_Wi_within_five_percent():
+    # eqReferee: with a Stokes-damped solvent the short time is viscous and the law is in J
+    fc = forward_calibration(ForwardSettings(eps=EPS, solvent_damping=5.0), executor=None, quiet=True)
+    assert fc.settings.kind == "J"
+    for s in fc.states:
+        assert s.law.form == ("mu_J" if s.glass else "mu_J_Wi")
+        assert s.law.residual_rms < 0.05, (s.phi, s.law.residual_rms)
+        assert np.all(np.diff(s.J) > 0)
+    assert fc.law_parameters().law == "suspension"

@@ -89,3 +89,15 @@ def test_inertial_number_from_peclet_agrees_with_dimensional_definition():
     via_pe = nb.inertial_number_from_peclet(gdot / omega, phi, Pr)
     assert via_pe == pytest.approx(direct, rel=1e-12)
     assert nb.peclet_from_inertial_number(direct, phi, Pr) == pytest.approx(0.02, rel=1e-12)
+
+
+def test_viscous_number_from_peclet_agrees_with_dimensional_definition():
+    # J = eta_f gdot / P with nu_S = 3 pi eta_f d/(m omega_c) (Stokes drag in units of omega_c)
+    phi, d, rho_p, T, Pr, eta_f = 0.55, 1e-3, 2500.0, 3e-9, 12.0, 1e-3
+    m = rho_p * math.pi * d**3 / 6
+    n = phi / (math.pi * d**3 / 6)
+    omega = nb.collision_frequency(phi, T, m, d)
+    nu_s = 3 * math.pi * eta_f * d / (m * omega)
+    gdot = 0.02 * omega
+    direct = nb.viscous_number(gdot, Pr * n * T, eta_f)
+    assert nb.viscous_number_from_peclet(0.02, phi, Pr, nu_s) == pytest.approx(direct, rel=1e-12)

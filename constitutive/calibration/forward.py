@@ -14,6 +14,10 @@ For a restitution ``eps`` and packing fractions around the glass transition ``ph
    (:func:`constitutive.numbers.inertial_number_from_peclet`), are fitted by eqmu3 itself:
    ``mu1, mu2, I0`` and, below phi_g, ``M`` (section III.C identifies ``mu1 = M1b``,
    ``mu2 - mu1 = M1a``, ``I0 = M2a I/Pe``, ``M = M2b``; the eqmu2 values seed the fit);
+   With a viscous solvent (``solvent_damping`` ``nu_S > 0``, the Stokes damping of the correlator
+   in units of omega_c) the short time scale is the viscous one and the same steps fit eqReferee
+   in terms of ``J`` (:func:`constitutive.numbers.viscous_number_from_peclet`); the Pe range is
+   still fixed by the collisional Bagnold point;
 5. the calibrated law is that of the reference packing fraction ``phi_ref`` (default: the
    densest state of the sweep, a glass in the Bagnold regime as glass beads are), with ``M`` the
    geometric mean of the liquid states' ``M`` (a glass has ``Wi = inf``: its M is undetermined).
@@ -39,7 +43,7 @@ from constitutive.calibration.data import CalibrationData
 from constitutive.calibration.fit import FitResult, fit_law
 from constitutive.mct import ITTModel, bagnold_state, glass_transition_packing_fraction
 from constitutive.mct import structural_relaxation_rate as _gamma_rate
-from constitutive.numbers import contact_value
+from constitutive.numbers import contact_value, inertial_number_from_peclet, viscous_number_from_peclet
 from constitutive.params import GLASS_BEADS, LawParameters
 from constitutive.sweep import sweep_map
 
@@ -57,6 +61,7 @@ class ForwardSettings:
     beyond: float = 0.0  #: decades of Pe above the Bagnold point (extra dissipation, P_D < 0)
     n_pe: int = 30  #: Peclet numbers per flow curve
     phi_ref: float | None = None  #: state whose law is the result (None: the densest)
+    solvent_damping: float = 0.0  #: Stokes damping nu_S [omega_c]; > 0 calibrates mu(J, Wi)
     model: dict[str, Any] = field(default_factory=dict)  #: ITTModel keywords (v_sigma, ...)
 
     def __post_init__(self) -> None:
@@ -71,7 +76,22 @@ class ForwardSettings:
             raise ValueError(f"beyond must be >= 0, got {self.beyond!r}")
         if self.phi_ref is not None and self.phi_ref not in self.packing_fractions():
             raise ValueError(f"phi_ref={self.phi_ref!r} is not one of phis {self.packing_fractions()}")
+        chk.nonnegative("solvent_damping", self.solvent_damping)
+        chk.finite("solvent_damping", self.solvent_damping)
+        if "solvent_damping" in self.model:
+            raise ValueError("give solvent_damping as a ForwardSettings field, not in model")
         ITTModel(**self.model)  # validates the model keywords
+
+    @property
+    def kind(self) -> str:
+        """``"I"`` (dry, eqmu3) or ``"J"`` (suspension, eqReferee)."""
+        return "J" if self.solvent_damping > 0.0 else "I"
+
+    def solver_model(self) -> dict[str, Any]:
+        """ITTModel keywords, the solvent included."""
+        if self.solvent_damping > 0.0:
+            return dict(self.model) | {"solvent_damping": self.solvent_damping}
+        return dict(self.model)
 
     def packing_fractions(self) -> tuple[float, ...]:
         """The packing fractions of the sweep."""
@@ -89,7 +109,7 @@ class ForwardSettings:
         d = dataclasses.asdict(self)
         d["phis"] = list(self.packing_fractions())
         d["phi_ref"] = self.reference_phi()
-        d["model"] = dataclasses.asdict(ITTModel(**self.model))
+        d["model"] = dataclasses.asdict(ITTModel(**self.solver_model()))
         return d
 
 
@@ -111,7 +131,13 @@ class PhiCalibration:
     eqmu2: dict[str, float]  #: M1a, M2a, M1b, M2b (M2b = nan in the glass)
     eqmu2_stderr: dict[str, float]
     rms: float  #: relative RMS of the eqmu2 fit over the flow curve
-    law: FitResult  #: eqmu3 (mu_I_Wi in the liquid, mu_I in the glass) fitted in terms of I
+    law: FitResult  #: eqmu3 (eqReferee with a solvent) fitted in terms of I (or J)
+    J: np.ndarray | None = None  #: viscous numbers of the points (with a solvent)
+
+    @property
+    def x(self) -> np.ndarray:
+        """The number the law is written in: I (dry) or J (suspension)."""
+        return self.I if self.J is None else self.J
 
     def model_mu(self, Pe: np.ndarray) -> np.ndarray:
         """The fitted eqmu2 at Peclet numbers ``Pe``."""
@@ -121,7 +147,8 @@ class PhiCalibration:
         """The fitted eqmu3 at the solved points (I and Wi of each point)."""
         v = self.law.values
         wi = np.full_like(self.Pe, np.inf) if self.glass else self.Pe / self.Gamma
-        return np.asarray(laws.mu_I_Wi(self.I, wi, v["mu1"], v["mu2"], v["I0"], v.get("M", 0.0)))
+        x0 = v.get("I0", v.get("J0"))
+        return np.asarray(laws.mu_I_Wi(self.x, wi, v["mu1"], v["mu2"], x0, v.get("M", 0.0)))
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready numbers (no arrays)."""
@@ -172,11 +199,12 @@ class ForwardCalibration:
         base = base or GLASS_BEADS
         v = self.reference.law.values
         gam = self.gamma_si(base, pressure, base.packing_fraction)
+        scale = {"I0": v["I0"]} if "I0" in v else {"J0": v["J0"]}
         return base.replace(
-            law="dry",
+            law="dry" if "I0" in v else "suspension",
             mu1=v["mu1"],
             mu2=v["mu2"],
-            I0=v["I0"],
+            **scale,
             M=0.0 if math.isnan(self.M) else self.M,
             Gamma=gam,
             name=f"mct-eps{self.settings.eps:g}",
@@ -345,7 +373,7 @@ def bagnold_points(
     settings: ForwardSettings, executor: Executor | str | None = None, quiet: bool | None = None
 ) -> list[tuple[float, float, float, float, float, float]]:
     """``(phi, Gamma, Pe_B, mu_B, I_B, P_B)`` for every packing fraction of ``settings``."""
-    tasks = [(phi, settings.eps, settings.model) for phi in settings.packing_fractions()]
+    tasks = [(phi, settings.eps, settings.solver_model()) for phi in settings.packing_fractions()]
     return sweep_map(_state_task, tasks, executor, label="Bagnold states", quiet=quiet)
 
 
@@ -363,7 +391,8 @@ def forward_calibration(
         )
         for p in points
     }
-    tasks = [(phi, settings.eps, float(pe), settings.model) for phi, g in grids.items() for pe in g]
+    model = settings.solver_model()
+    tasks = [(phi, settings.eps, float(pe), model) for phi, g in grids.items() for pe in g]
     flat = sweep_map(_point_task, tasks, executor, label="flow curves", quiet=quiet)
     states = []
     k = 0
@@ -374,12 +403,15 @@ def forward_calibration(
         pres = np.array([r[1] for r in flat[k : k + pe.size]])
         k += pe.size
         mu = sig / pres
-        inertial = pe * 24.0 * float(contact_value(phi, chi)) * np.sqrt(phi / (math.pi * pres))
+        inertial = np.asarray(inertial_number_from_peclet(pe, phi, pres, chi))
+        viscous = None
+        if settings.kind == "J":
+            viscous = np.asarray(viscous_number_from_peclet(pe, phi, pres, settings.solvent_damping, chi))
         vals, se, rms = fit_eqmu2(pe, mu, gamma)
-        law = fit_eqmu3(pe, inertial, mu, gamma, vals)
+        law = fit_eqmu3(pe, inertial if viscous is None else viscous, mu, gamma, vals, settings.kind)
         states.append(
             PhiCalibration(phi, gamma == 0.0, gamma, pe_b, mu_b, i_b, p_b, pe, mu, inertial, pres,
-                           vals, se, rms, law)
+                           vals, se, rms, law, viscous)
         )
     liquid = [s for s in states if not s.glass]
     if liquid:
@@ -392,14 +424,17 @@ def forward_calibration(
 
 
 def fit_eqmu3(
-    Pe: np.ndarray, I: np.ndarray, mu: np.ndarray, Gamma: float, eqmu2: dict[str, float]
+    Pe: np.ndarray, x: np.ndarray, mu: np.ndarray, Gamma: float, eqmu2: dict[str, float],
+    kind: str = "I",
 ) -> FitResult:
-    """eqmu3 fitted to a flow curve in terms of I (Wi = Pe/Gamma), seeded by its eqmu2 fit."""
-    ratio = float(np.interp(math.log(eqmu2["M2a"]), np.log(Pe), I / Pe))
-    init = {"mu1": eqmu2["M1b"], "mu2": min(eqmu2["M1b"] + eqmu2["M1a"], 1.99), "I0": eqmu2["M2a"] * ratio}
+    """eqmu3 (kind "I") or eqReferee ("J") fitted to a flow curve in terms of x = I or J
+    (Wi = Pe/Gamma), seeded by its eqmu2 fit."""
+    ratio = float(np.interp(math.log(eqmu2["M2a"]), np.log(Pe), x / Pe))
+    init = {"mu1": eqmu2["M1b"], "mu2": min(eqmu2["M1b"] + eqmu2["M1a"], 1.99),
+            f"{kind}0": eqmu2["M2a"] * ratio}
     wi = None
     if Gamma > 0.0:
         init["M"] = eqmu2["M2b"]
         wi = Pe / Gamma
-    data = CalibrationData("I", np.asarray(I), np.asarray(mu), wi, source="MCT flow curve")
+    data = CalibrationData(kind, np.asarray(x), np.asarray(mu), wi, source="MCT flow curve")
     return fit_law(data, initial=init)
