@@ -109,7 +109,9 @@ class ForwardSettings:
         d = dataclasses.asdict(self)
         d["phis"] = list(self.packing_fractions())
         d["phi_ref"] = self.reference_phi()
-        d["model"] = dataclasses.asdict(ITTModel(**self.solver_model()))
+        full = dataclasses.asdict(ITTModel(**self.model))
+        full.pop("solvent_damping")  # a field of the settings themselves
+        d["model"] = full
         return d
 
 
