@@ -1,0 +1,452 @@
+"""The co-simulation slave of the granular-rheology law: a pythonfmu ``Fmi2Slave``.
+
+This file is the FMU's Python side. The build (:mod:`fmu_build.build`) copies it verbatim into the
+FMU's resources as ``granular_rheology_slave.py``, next to a copy of the ``constitutive`` package,
+the ``parameters.json`` file that holds the default parameter values and a small entry module
+with a name unique to the build, which loads this file under a unique name too. It imports nothing
+of this project at module level: the law is loaded from the FMU's own copy of ``constitutive`` by
+:func:`load_law`, without touching (or being shadowed by) a ``constitutive`` the host process may
+have imported itself.
+
+Behaviour, in FMI terms:
+
+* Inputs ``shear_rate`` [1/s], ``pressure`` [Pa], ``fluid_viscosity`` [Pa.s]; fixed parameters
+  (the law's constants and grain properties); outputs (friction, stress, viscosity, the three
+  dimensionless numbers, the regime code); calculated parameters ``delta_S`` and ``delta_D``.
+* Outputs are evaluated in initialization mode whenever they are read (from the current inputs
+  and parameters), again at ``fmi2ExitInitializationMode`` and at every ``fmi2DoStep`` from the
+  inputs set before the step. A negative shear rate gives the law at ``|gdot|`` with the shear
+  stress's sign reversed (mu, the viscosity and the numbers stay non-negative).
+* Infinite values of the law (``Wi`` when ``Gamma = 0``, ``I`` and ``J`` at zero pressure, the
+  viscosity at rest with a yield stress) are output as :data:`INFINITY_CAP` = 1e300.
+* Bad inputs or parameters (NaN, infinite, negative where a sign is required, an unknown law) make
+  ``fmi2DoStep`` return ``fmi2Discard``; the outputs keep their last valid values and an error
+  message naming the variable and its value is logged. No Python exception leaves a method called
+  by the native wrapper (it would turn into ``fmi2Fatal``).
+
+pythonfmu's native wrapper prepends the resources folder to ``sys.path`` at every
+``fmi2Instantiate``; :func:`_move_to_end_of_sys_path` undoes that. (Its other quirks are dealt with
+in the entry module, see :data:`fmu_build.build.ENTRY_MODULE`.)
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import os
+import sys
+import types
+from dataclasses import dataclass
+from typing import Any
+
+from pythonfmu import enums as fmi
+from pythonfmu import variables as fmivar
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.fmi2slave import Fmi2Slave
+
+#: Finite stand-in for an infinite law value (documented in the variables' descriptions).
+INFINITY_CAP = 1e300
+#: Name of the parameter file the build puts in the FMU's resources.
+PARAMETER_FILE = "parameters.json"
+#: Package of the law, shipped in the FMU's resources.
+LAW_PACKAGE = "constitutive"
+#: Start values of the inputs when the parameter file does not set them.
+START_SHEAR_RATE = 1.0  # [1/s]
+START_PRESSURE = 1000.0  # [Pa]
+
+_INF_NOTE = " (an infinite value is output as 1e300)"
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One FMU variable: what the model description declares about it."""
+
+    name: str
+    kind: str  #: "Real", "Integer" or "String"
+    causality: str  #: FMI causality
+    variability: str  #: FMI variability
+    initial: str | None  #: FMI initial (None: not written, as for inputs)
+    unit: str | None  #: unit name of the UnitDefinitions (Real only)
+    description: str
+
+
+#: Every variable of the FMU, in value-reference order (the value reference is the position).
+VARIABLES: tuple[Variable, ...] = (
+    Variable("shear_rate", "Real", "input", "continuous", None, "1/s",
+             "Shear rate gdot; a negative value reverses the sign of the shear stress"),
+    Variable("pressure", "Real", "input", "continuous", None, "Pa",
+             "Confining pressure P >= 0"),
+    Variable("fluid_viscosity", "Real", "input", "continuous", None, "Pa.s",
+             "Interstitial fluid viscosity eta_f >= 0 (sets J; used by the suspension law)"),
+    Variable("law", "String", "parameter", "fixed", "exact", None,
+             "Law: 'dry' for mu(I, Wi) (eqmu3) or 'suspension' for mu(J, Wi) (eqReferee)"),
+    Variable("mu1", "Real", "parameter", "fixed", "exact", "1",
+             "Quasi-static friction coefficient mu1 = tan(delta_S)"),
+    Variable("mu2", "Real", "parameter", "fixed", "exact", "1",
+             "Dilute-limit friction coefficient mu2 = tan(delta_D) >= mu1"),
+    Variable("I0", "Real", "parameter", "fixed", "exact", "1",
+             "Inertial-number scale of the dry law (eqmu3)"),
+    Variable("J0", "Real", "parameter", "fixed", "exact", "1",
+             "Viscous-number scale of the suspension law (eqReferee)"),
+    Variable("M", "Real", "parameter", "fixed", "exact", "1",
+             "Weissenberg scale of the structural term"),
+    Variable("Gamma", "Real", "parameter", "fixed", "exact", "1/s",
+             "Structural relaxation rate (0: no relaxation, yield stress)"),
+    Variable("grain_diameter", "Real", "parameter", "fixed", "exact", "m",
+             "Grain diameter d"),
+    Variable("grain_density", "Real", "parameter", "fixed", "exact", "kg/m3",
+             "Grain material density rho_p"),
+    Variable("mu", "Real", "output", "continuous", "calculated", "1",
+             "Effective friction coefficient |tau|/P"),
+    Variable("shear_stress", "Real", "output", "continuous", "calculated", "Pa",
+             "Shear stress tau = mu P, with the sign of the shear rate"),
+    Variable("effective_viscosity", "Real", "output", "continuous", "calculated", "Pa.s",
+             "Effective viscosity |tau|/|gdot| (its gdot -> 0 limit at rest)" + _INF_NOTE),
+    Variable("inertial_number", "Real", "output", "continuous", "calculated", "1",
+             "Inertial number I = |gdot| d sqrt(rho_p/P)" + _INF_NOTE),
+    Variable("viscous_number", "Real", "output", "continuous", "calculated", "1",
+             "Viscous number J = eta_f |gdot|/P" + _INF_NOTE),
+    Variable("weissenberg_number", "Real", "output", "continuous", "calculated", "1",
+             "Weissenberg number Wi = |gdot|/Gamma" + _INF_NOTE),
+    Variable("regime", "Integer", "output", "discrete", "calculated", None,
+             "Flow regime of table tabReg: 0 at rest, 1-5 dry (Newtonian, strongly coupled, "
+             "quasi-static, dense liquid, dilute liquid), 6-10 the same for suspensions"),
+    Variable("delta_S", "Real", "calculatedParameter", "fixed", "calculated", "deg",
+             "Static friction angle atan(mu1)"),
+    Variable("delta_D", "Real", "calculatedParameter", "fixed", "calculated", "deg",
+             "Dynamic friction angle atan(mu2)"),
+)
+
+INPUTS: tuple[str, ...] = tuple(v.name for v in VARIABLES if v.causality == "input")
+PARAMETERS: tuple[str, ...] = tuple(v.name for v in VARIABLES if v.causality == "parameter")
+OUTPUTS: tuple[str, ...] = tuple(v.name for v in VARIABLES if v.causality == "output")
+_REAL_OUTPUTS = tuple(n for n in OUTPUTS if n != "regime")
+_SETTABLE_ORDER = INPUTS + PARAMETERS
+_SETTABLE = frozenset(_SETTABLE_ORDER)
+_TYPES = {"Real": fmivar.Real, "Integer": fmivar.Integer, "String": fmivar.String}
+
+
+@dataclass(frozen=True)
+class Law:
+    """The law's modules, as loaded from one copy of the ``constitutive`` package."""
+
+    model: types.ModuleType  #: ``constitutive.model``
+    params: types.ModuleType  #: ``constitutive.params``
+
+
+_LAW_CACHE: list[Law] = []  # one law per slave module (each build has its own module name)
+
+
+def load_law(resources: str | None) -> Law:
+    """The law from the ``constitutive`` package in ``resources`` (the host's when None or absent).
+
+    The shipped package is imported under its own name while the host's ``constitutive`` modules
+    (if any) are set aside, then the host's are put back: the FMU's modules keep references to each
+    other, so neither copy sees the other. Loaded once per process and slave module.
+    """
+    if not _LAW_CACHE:
+        root = os.path.join(resources, LAW_PACKAGE) if resources else ""
+        if root and os.path.isdir(root):
+            _LAW_CACHE.append(_import_isolated(os.path.realpath(root)))
+        else:
+            import constitutive.model
+            import constitutive.params
+
+            _LAW_CACHE.append(Law(constitutive.model, constitutive.params))
+    return _LAW_CACHE[0]
+
+
+def _import_isolated(package_dir: str) -> Law:
+    """Import ``constitutive`` from ``package_dir`` without disturbing ``sys.modules``."""
+    prefix = LAW_PACKAGE + "."
+
+    def take() -> dict[str, types.ModuleType]:
+        names = [n for n in sys.modules if n == LAW_PACKAGE or n.startswith(prefix)]
+        return {n: sys.modules.pop(n) for n in names}
+
+    host = take()
+    try:
+        spec = importlib.util.spec_from_file_location(
+            LAW_PACKAGE, os.path.join(package_dir, "__init__.py"), submodule_search_locations=[package_dir]
+        )
+        if spec is None or spec.loader is None:
+            raise ImportError(f"no {LAW_PACKAGE} package in {package_dir!r}")
+        package = importlib.util.module_from_spec(spec)
+        sys.modules[LAW_PACKAGE] = package
+        spec.loader.exec_module(package)
+        law = Law(
+            importlib.import_module(LAW_PACKAGE + ".model"),
+            importlib.import_module(LAW_PACKAGE + ".params"),
+        )
+    finally:
+        take()
+        sys.modules.update(host)
+    for module in (law.model, law.params):
+        if not os.path.realpath(module.__file__ or "").startswith(package_dir + os.sep):
+            raise ImportError(f"{module.__name__} was loaded from {module.__file__!r}, not {package_dir!r}")
+    return law
+
+
+def _finite(value: float) -> float:
+    """``value`` with +-inf replaced by +-:data:`INFINITY_CAP`."""
+    if math.isinf(value):
+        return math.copysign(INFINITY_CAP, value)
+    return value
+
+
+def _move_to_end_of_sys_path(path: str | None) -> None:
+    """Keep one entry of ``path`` in ``sys.path``, last, so it shadows none of the host's packages.
+
+    pythonfmu's wrapper prepends the resources folder at every ``fmi2Instantiate``: without this,
+    ``sys.path`` grows by one entry per instance and the FMU's copies of ``pythonfmu`` and
+    ``constitutive`` would take precedence over the host's for any later import.
+    """
+    if not path or path not in sys.path:
+        return
+    while path in sys.path:
+        sys.path.remove(path)
+    sys.path.append(path)
+
+
+class GranularRheology(Fmi2Slave):
+    """The three-time-scale granular rheology law as an FMI 2.0 co-simulation slave."""
+
+    author = "granular-rheology developers"
+    description = (
+        "Granular rheology law mu(I, Wi) (dry) or mu(J, Wi) (suspension) of Coquand, Kranz & Sperl; "
+        "SI units"
+    )
+    license = "BSD-3-Clause"
+    version = "0.1.0"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=0.01)
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        _move_to_end_of_sys_path(self.resources)
+        self._law = load_law(self.resources)
+        defaults = self._default_parameters()
+        self._mode = "instantiated"
+        self._params_key: tuple[Any, ...] | None = None
+        self._evaluated_at: tuple[Any, ...] | None = None  # inputs and parameters of the outputs
+        self._params_value: Any = None
+        self._params_error = ""
+        self.shear_rate = START_SHEAR_RATE
+        self.pressure = START_PRESSURE
+        self.fluid_viscosity = defaults.fluid_viscosity
+        self._defaults = defaults
+        for name in PARAMETERS:
+            setattr(self, name, getattr(defaults, name))
+        for name in _REAL_OUTPUTS:
+            setattr(self, name, 0.0)
+        self.regime = 0
+        self._stale = True
+        self._refresh()  # start values of the outputs: the law at the start inputs
+        for var in VARIABLES:
+            self._register(var)
+
+    # -- setup -------------------------------------------------------------------------------
+    def _default_parameters(self) -> Any:
+        path = os.path.join(self.resources, PARAMETER_FILE) if self.resources else ""
+        if path and os.path.isfile(path):
+            return self._law.params.LawParameters.load(path)
+        return self._law.params.GLASS_BEADS
+
+    def _register(self, var: Variable) -> None:
+        kwargs: dict[str, Any] = {
+            "causality": fmi.Fmi2Causality[var.causality],
+            "variability": fmi.Fmi2Variability[var.variability],
+            "description": var.description,
+        }
+        if var.initial is not None:
+            kwargs["initial"] = fmi.Fmi2Initial[var.initial]
+        name = var.name
+        if var.causality == "output":
+            kwargs["getter"] = lambda: self._output(name)
+        elif name == "delta_S":
+            kwargs["getter"] = lambda: self._angle("mu1")
+        elif name == "delta_D":
+            kwargs["getter"] = lambda: self._angle("mu2")
+        self.register_variable(_TYPES[var.kind](name, **kwargs))
+
+    # -- the law -------------------------------------------------------------------------------
+    def _parameters(self) -> Any:
+        """The current parameters as a ``LawParameters`` (None, with ``_params_error``, if invalid)."""
+        key = tuple(getattr(self, n) for n in PARAMETERS)
+        if key != self._params_key:
+            self._params_key = key
+            try:
+                values = {n: getattr(self, n) for n in PARAMETERS}
+                self._params_value = self._defaults.replace(**values)
+                self._params_error = ""
+            except (TypeError, ValueError) as exc:
+                self._params_value = None
+                self._params_error = f"invalid parameter: {exc}"
+        return self._params_value
+
+    def _input_error(self) -> str:
+        """A message naming the first bad input and its value ('' when all are valid)."""
+        g, p, eta = self.shear_rate, self.pressure, self.fluid_viscosity
+        if not math.isfinite(g):
+            return f"input shear_rate must be finite, got {g!r} 1/s"
+        if not (math.isfinite(p) and p >= 0.0):
+            return f"input pressure must be finite and >= 0, got {p!r} Pa"
+        if not (math.isfinite(eta) and eta >= 0.0):
+            return f"input fluid_viscosity must be finite and >= 0, got {eta!r} Pa.s"
+        return ""
+
+    def _evaluate(self) -> dict[str, float] | str:
+        """The outputs at the current inputs, or the message explaining why there are none."""
+        for name in INPUTS:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                return f"input {name} must be a number, got {value!r}"
+        error = self._input_error()
+        if error:
+            return error
+        params = self._parameters()
+        if params is None:
+            return self._params_error
+        g, p, eta = float(self.shear_rate), float(self.pressure), float(self.fluid_viscosity)
+        rate = abs(g)
+        state = self._law.model.evaluate_point(params, rate, p, eta)
+        outputs = {name: float(getattr(state, name)) for name in _REAL_OUTPUTS}
+        if g < 0.0:
+            outputs["shear_stress"] = -outputs["shear_stress"]
+        bad = [n for n, v in outputs.items() if math.isnan(v)]
+        if bad:
+            return (
+                f"the law gives NaN for {', '.join(bad)} at shear_rate={g!r} 1/s, pressure={p!r} Pa, "
+                f"fluid_viscosity={eta!r} Pa.s"
+            )
+        outputs = {n: _finite(v) for n, v in outputs.items()}
+        outputs["regime"] = int(self._law.model.regime(params, rate, p, eta))
+        return outputs
+
+    def _refresh(self) -> bool:
+        """Evaluate the law and store the outputs; on failure keep them and log why. True if OK.
+
+        The law is stateless: when the inputs and parameters are those of the current outputs (inputs
+        held over several steps), the outputs are kept as they are.
+        """
+        at = tuple(getattr(self, n) for n in _SETTABLE_ORDER)
+        if at == self._evaluated_at:
+            self._stale = False
+            return True
+        try:
+            result = self._evaluate()
+        except Exception as exc:  # noqa: BLE001 - nothing may reach the native wrapper
+            result = f"evaluation failed: {type(exc).__name__}: {exc}"
+        self._stale = False
+        if isinstance(result, str):
+            self.log(result + "; the outputs keep their last valid values", fmi.Fmi2Status.error)
+            return False
+        for name, value in result.items():
+            setattr(self, name, value)
+        self._evaluated_at = at
+        return True
+
+    def _output(self, name: str) -> float | int:
+        if self._stale and self._mode == "initialization":
+            self._refresh()
+        return getattr(self, name)
+
+    def _angle(self, name: str) -> float:
+        value = getattr(self, name)
+        try:
+            return math.degrees(math.atan(float(value)))
+        except (TypeError, ValueError):
+            return 0.0
+
+    # -- FMI life cycle ------------------------------------------------------------------------
+    def enter_initialization_mode(self) -> None:
+        self._mode = "initialization"
+        self._stale = True
+
+    def exit_initialization_mode(self) -> None:
+        self._refresh()
+        self._mode = "step"
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        return self._refresh()
+
+    # -- variable access: log misuse instead of raising (an exception would be fmi2Fatal) ------
+    def _set(self, kind: str, vrs: list[int], values: list[Any]) -> None:
+        try:
+            for vr, value in zip(vrs, values, strict=True):
+                var = VARIABLES[vr] if 0 <= vr < len(VARIABLES) else None
+                if var is None or var.kind != kind:
+                    self.log(f"no {kind} variable with value reference {vr}", fmi.Fmi2Status.error)
+                elif var.name not in _SETTABLE:
+                    self.log(f"variable {var.name} ({var.causality}) cannot be set", fmi.Fmi2Status.error)
+                else:
+                    setattr(self, var.name, value)
+                    self._stale = True
+        except Exception as exc:  # noqa: BLE001
+            self.log(f"set{kind} failed: {type(exc).__name__}: {exc}", fmi.Fmi2Status.error)
+
+    def _get(self, kind: str, vrs: list[int], default: Any) -> list[Any]:
+        out = []
+        for vr in vrs:
+            var = VARIABLES[vr] if 0 <= vr < len(VARIABLES) else None
+            if var is None or var.kind != kind:
+                self.log(f"no {kind} variable with value reference {vr}", fmi.Fmi2Status.error)
+                out.append(default)
+                continue
+            try:
+                out.append(type(default)(self.vars[vr].getter()))
+            except Exception as exc:  # noqa: BLE001
+                self.log(f"get{kind} of {var.name} failed: {exc}", fmi.Fmi2Status.error)
+                out.append(default)
+        return out
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        self._set("Real", vrs, values)
+
+    def set_integer(self, vrs: list[int], values: list[int]) -> None:
+        self._set("Integer", vrs, values)
+
+    def set_string(self, vrs: list[int], values: list[str]) -> None:
+        self._set("String", vrs, values)
+
+    def set_boolean(self, vrs: list[int], values: list[bool]) -> None:
+        self._set("Boolean", vrs, values)
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        return self._get("Real", vrs, 0.0)
+
+    def get_integer(self, vrs: list[int]) -> list[int]:
+        return self._get("Integer", vrs, 0)
+
+    def get_string(self, vrs: list[int]) -> list[str]:
+        return self._get("String", vrs, "")
+
+    def get_boolean(self, vrs: list[int]) -> list[bool]:
+        return self._get("Boolean", vrs, False)
+
+    # -- FMU state -------------------------------------------------------------------------------
+    def _get_fmu_state(self) -> dict[str, Any]:
+        names = INPUTS + PARAMETERS + OUTPUTS
+        return {"mode": self._mode, "stale": self._stale, "values": {n: getattr(self, n) for n in names}}
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        try:
+            values = state["values"]
+            for name in INPUTS + PARAMETERS + OUTPUTS:
+                setattr(self, name, values[name])
+            self._mode = str(state["mode"])
+            self._stale = bool(state["stale"])
+            self._evaluated_at = None
+        except Exception as exc:  # noqa: BLE001
+            self.log(f"fmi2SetFMUstate: not a state of this FMU ({exc!r})", fmi.Fmi2Status.error)
+
+    @staticmethod
+    def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
+        return json.dumps(state).encode("utf-8")
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes) -> dict[str, Any]:
+        try:
+            return json.loads(state.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError):
+            return {}
