@@ -79,3 +79,23 @@ PHI_RCP = 0.64
 def scalar_or_array(x: NDArray[np.float64]) -> float | NDArray[np.float64]:
     """Return a Python float for 0-d results, the array otherwise."""
     return float(x) if x.ndim == 0 else x
+
+
+def nonnegative_float(name: str, value: float) -> float:
+    """Scalar ``value >= 0`` (inf allowed, NaN rejected), without numpy: for per-step paths."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        try:
+            value = float(value)  # numpy scalars
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be numeric, got {value!r}") from None
+    if not value >= 0.0:
+        raise ValueError(f"{name} must be >= 0 (and not NaN), got {float(value)!r}")
+    return float(value)
+
+
+def positive_float(name: str, value: float) -> float:
+    """Scalar ``0 < value < inf``, without numpy."""
+    v = nonnegative_float(name, value)
+    if v == 0.0 or v == float("inf"):
+        raise ValueError(f"{name} must be positive and finite, got {v!r}")
+    return v

@@ -7,6 +7,8 @@ three time scales"). All functions are vectorized; the dimensionless inputs are 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -31,6 +33,27 @@ def _relaxation(Wi: np.ndarray, M: float | np.ndarray) -> np.ndarray:
             return 1.0 / (1.0 + M / Wi)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(M == 0.0, 1.0, 1.0 / (1.0 + M / Wi))
+
+
+def mu_point(x: float, Wi: float, mu1: float, mu2: float, x0: float, M: float) -> float:
+    """eqmu3 (x = I) or eqReferee (x = J) for one state of validated floats, without numpy.
+
+    The per-step path of the FMU and of :func:`constitutive.model.evaluate_point`; the same
+    arithmetic as :func:`mu_I_Wi`, with the same limits (x = 0, x = inf, Wi = 0, Wi = inf).
+    """
+    if M == 0.0 or Wi == math.inf:
+        relax = 1.0
+    elif Wi == 0.0:
+        relax = 0.0
+    else:
+        relax = 1.0 / (1.0 + M / Wi)
+    if x == 0.0:
+        coupling = 0.0
+    elif x == math.inf:
+        coupling = 1.0
+    else:
+        coupling = 1.0 / (1.0 + x0 / x)
+    return mu1 * relax + (mu2 - mu1) * coupling
 
 
 def _check_frictions(mu1: ArrayLike, mu2: ArrayLike) -> tuple[np.ndarray, np.ndarray]:

@@ -94,6 +94,34 @@ def evaluate(
     )
 
 
+def evaluate_point(
+    params: LawParameters,
+    shear_rate: float,
+    pressure: float,
+    fluid_viscosity: float | None = None,
+) -> LawState:
+    """:func:`evaluate` for one state of floats, without numpy: the FMU's per-step path.
+
+    Same definitions, limits and errors as :func:`evaluate` (tests hold the two together).
+    """
+    g = chk.nonnegative_float("shear_rate", shear_rate)
+    p = chk.nonnegative_float("pressure", pressure)
+    eta = chk.nonnegative_float(
+        "fluid_viscosity", params.fluid_viscosity if fluid_viscosity is None else fluid_viscosity
+    )
+    if g == 0.0:
+        I = 0.0
+    else:
+        I = math.inf if p == 0.0 else g * params.grain_diameter * math.sqrt(params.grain_density / p)
+    J = 0.0 if eta * g == 0.0 else (math.inf if p == 0.0 else eta * g / p)
+    Wi = math.inf if params.Gamma == 0.0 else g / params.Gamma
+    x = I if params.law == "dry" else J
+    mu = laws.mu_point(x, Wi, params.mu1, params.mu2, params.x0, params.M)
+    tau = mu * p
+    visc = tau / g if g > 0.0 else float(zero_rate_viscosity(params, p, eta))
+    return LawState(mu, tau, visc, I, J, Wi)
+
+
 def zero_rate_viscosity(
     params: LawParameters, pressure: ArrayLike, fluid_viscosity: ArrayLike | None = None
 ) -> float | np.ndarray:

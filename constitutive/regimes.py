@@ -51,11 +51,11 @@ def classify_time_scales(
 
     ``t_gamma = inf`` (no shear) gives :attr:`Regime.AT_REST`.
     """
-    tg = float(chk.nonnegative("t_gamma", t_gamma))
-    tf = float(chk.nonnegative("t_ff", t_ff))
-    te = float(chk.nonnegative("t_eta", t_eta))
-    tG = float(chk.nonnegative("t_Gamma", t_Gamma))
-    sep = float(chk.positive("separation", separation))
+    tg = chk.nonnegative_float("t_gamma", t_gamma)
+    tf = chk.nonnegative_float("t_ff", t_ff)
+    te = chk.nonnegative_float("t_eta", t_eta)
+    tG = chk.nonnegative_float("t_Gamma", t_Gamma)
+    sep = chk.positive_float("separation", separation)
     if sep < 1.0:
         raise ValueError(f"separation must be >= 1, got {separation!r}")
     if math.isinf(tg):
@@ -84,12 +84,12 @@ def regime_of_state(
     separation: float = 10.0,
 ) -> Regime:
     """The tabReg regime of a sheared state given in SI units (``Gamma`` [1/s] = 0: no relaxation)."""
-    g = float(chk.nonnegative("shear_rate", shear_rate))
-    p = float(chk.nonnegative("pressure", pressure))
-    d = float(chk.positive("grain_diameter", grain_diameter))
-    rho = float(chk.positive("grain_density", grain_density))
-    eta = float(chk.nonnegative("fluid_viscosity", fluid_viscosity))
-    G = float(chk.nonnegative("Gamma", Gamma))
+    g = chk.nonnegative_float("shear_rate", shear_rate)
+    p = chk.nonnegative_float("pressure", pressure)
+    d = chk.positive_float("grain_diameter", grain_diameter)
+    rho = chk.positive_float("grain_density", grain_density)
+    eta = chk.nonnegative_float("fluid_viscosity", fluid_viscosity)
+    G = chk.nonnegative_float("Gamma", Gamma)
     t_gamma = math.inf if g == 0.0 else 1.0 / g
     t_ff = math.inf if p == 0.0 else d * math.sqrt(rho / p)
     t_eta = (0.0 if eta == 0.0 else math.inf) if p == 0.0 else eta / p

@@ -142,3 +142,24 @@ def test_regime_of_a_bagnold_state_follows_I():
     assert model.regime(GLASS_BEADS, 1e-3 / t_ff, P) is Regime.QUASI_STATIC
     assert model.regime(GLASS_BEADS, 0.3 / t_ff, P) is Regime.DENSE_LIQUID
     assert model.regime(GLASS_BEADS, 100 / t_ff, P) is Regime.DILUTE_LIQUID
+
+
+@pytest.mark.parametrize("params", [GLASS_BEADS, GLASS_BEADS.replace(Gamma=4.0, M=0.3), BOYER_SUSPENSION])
+def test_evaluate_point_is_evaluate_for_one_state(params):
+    rng = np.random.default_rng(5)
+    rates = np.concatenate([[0.0], 10.0 ** rng.uniform(-6, 4, 200)])
+    pressures = np.concatenate([[50.0], 10.0 ** rng.uniform(-1, 6, 200)])
+    pressures[5] = 0.0
+    vec = model.evaluate(params, rates, pressures, 0.7)
+    for k, (g, p) in enumerate(zip(rates, pressures, strict=True)):
+        one = model.evaluate_point(params, float(g), float(p), 0.7)
+        for name in ("mu", "shear_stress", "effective_viscosity", "inertial_number",
+                     "viscous_number", "weissenberg_number"):
+            assert getattr(one, name) == pytest.approx(float(getattr(vec, name)[k]), rel=1e-15), name
+
+
+def test_evaluate_point_rejects_bad_input():
+    with pytest.raises(ValueError, match="pressure"):
+        model.evaluate_point(GLASS_BEADS, 1.0, float("nan"))
+    with pytest.raises(ValueError, match="shear_rate"):
+        model.evaluate_point(GLASS_BEADS, -1.0, 1.0)
