@@ -1,0 +1,392 @@
+"""The window check: classify transients across slopes (or driving ratios) and find thresholds.
+
+For each control value (slope angle of the incline, or driving ratio ``rho_b g W/P_w`` of the
+column) two transients are run, one from rest and one from a flowing state (a Bagnold-type
+profile at ``I = x0``), with growing time steps (``dt ~ 0.15 t``) up to ``t_end``. Each run is
+classified from its own record, without using mu1 or mu2:
+
+- *arrested* (yield-stress laws): the largest I (or J) has fallen below ``arrest_fraction * x0``
+  (far above the regularization level ``delta`` and far below the steady numbers of the window,
+  ``x0 (tan - mu1)/(mu2 - tan)``, except within ~0.005 deg of delta_S) and the layer no longer
+  accelerates;
+- *steady*: the relative rate ``r = (dU/dt) t/U`` of the mean velocity U stays below
+  ``steady_rate`` (``r -> 0`` at a steady state, ``r = 1/2`` while the velocity grows as
+  ``sqrt(t)``, ``r = 1`` under uniform acceleration);
+- *creeping*: steady, for a law without yield stress, with the law's friction below mu1
+  everywhere (slow Newtonian flow where a yield-stress law would be at rest);
+- *accelerating*: at ``t_end`` the mean velocity still grows with ``r > accelerating_rate``
+  (default 1/2: a run still growing faster than ``sqrt(t)`` is on its way to uniform
+  acceleration, a slower one is saturating toward a steady state and is classified as steady,
+  or creeping, by the friction test above). Only runs whose approach to the steady state is
+  slower than ``t_end`` (within a few hundredths of a degree of delta_D, for the default
+  ``t_end``) are decided this way.
+
+Thresholds are found by bisection between neighbouring control values of different classes: the
+start threshold (from rest: at rest below, flowing above), the stop threshold (from a flowing
+state), and the acceleration thresholds (steady below, accelerating above) from both initial
+states. The runs are independent and go to an executor (a process pool by default).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import math
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from constitutive.params import LawParameters
+from continuum import _checks as chk
+from continuum import column as col
+from continuum import incline as inc
+from continuum.transient import integrate
+
+OUTCOMES = ("arrested", "creeping", "steady", "accelerating")
+AT_REST = ("arrested", "creeping")
+FLOWING = ("steady", "accelerating")
+
+
+@dataclass(frozen=True)
+class WindowSettings:
+    """Numerical settings of the window runs (times in units of ``sqrt(L/g)``, L = h or W)."""
+
+    geometry: float = 0.01  #: depth h (incline) or half-width W (column) [m]
+    n_elements: int | None = None  #: default 12 (incline), 24 (column)
+    order: int = 2
+    grading: float | None = None  #: mesh grading; default 2 toward the surface, 3 toward both walls
+    regularization: float = 3e-7  #: delta/x0 of the yield regularization [-]
+    arrest_fraction: float = 3e-4  #: x/x0 below which a yield-stress layer counts as arrested
+    steady_rate: float = 1e-3  #: |r| below which a run is steady
+    accelerating_rate: float = 0.5  #: r above which a run at t_end is accelerating
+    first_step: float = 0.05  #: first time step [sqrt(L/g)]
+    growth: float = 1.15  #: time-step growth factor
+    t_end: float = 1e6  #: horizon [sqrt(L/g)]
+    t_min: float = 20.0  #: earliest decision time [sqrt(L/g)]
+    gravity: float = inc.GRAVITY
+
+    def __post_init__(self) -> None:
+        chk.positive("geometry", self.geometry)
+        chk.positive("regularization", self.regularization)
+        chk.positive("arrest_fraction", self.arrest_fraction)
+        if not self.regularization < 0.1 * self.arrest_fraction:
+            raise ValueError(
+                f"regularization must be below arrest_fraction/10, got {self.regularization!r} "
+                f"and {self.arrest_fraction!r}"
+            )
+        if not 0.0 < self.steady_rate < self.accelerating_rate < 1.0:
+            raise ValueError(
+                f"need 0 < steady_rate < accelerating_rate < 1, got {self.steady_rate!r}, "
+                f"{self.accelerating_rate!r}"
+            )
+        chk.positive("first_step", self.first_step)
+        if not self.t_end > self.t_min > 0.0:
+            raise ValueError(f"need t_end > t_min > 0, got t_end={self.t_end!r}, t_min={self.t_min!r}")
+        if not self.growth > 1.0:
+            raise ValueError(f"growth must be > 1, got {self.growth!r}")
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """The classification of one transient and the numbers it was based on."""
+
+    control: float  #: slope [deg] or driving ratio [-]
+    initial: str  #: "rest" or "flowing"
+    outcome: str
+    time: float  #: time at decision [sqrt(L/g)]
+    mean_velocity: float  #: [m/s]
+    rate: float  #: r = (dU/dt) t/U at decision
+    acceleration: float  #: dU/dt at decision [m/s^2]
+    max_number: float  #: largest I (or J) at decision
+
+
+class _Classifier:
+    """The monitor of a window run: decides and records the outcome."""
+
+    def __init__(self, problem, settings: WindowSettings, time_unit: float, params: LawParameters):
+        self.problem, self.s, self.unit = problem, settings, time_unit
+        self.yield_stress, self.mu1 = params.has_yield_stress, params.mu1
+        self.arrest = settings.arrest_fraction * params.x0
+        self.outcome = ""
+        self.quiet = 0
+
+    def rates(self, record: dict) -> tuple[float, float]:
+        t, U = record["t"], record["mean"]
+        a = (U[-1] - U[-2]) / (t[-1] - t[-2])
+        r = a * t[-1] / U[-1] if U[-1] > 0.0 else (0.0 if a <= 0.0 else math.inf)
+        return a, r
+
+    def __call__(self, t: float, u: np.ndarray, record: dict) -> str | None:
+        a, r = self.rates(record)
+        tt = t / self.unit
+        if self.yield_stress and record["xmax"][-1] < self.arrest and a <= 0.0 and tt > self.s.t_min:
+            self.outcome = "arrested"
+            return self.outcome
+        self.quiet = self.quiet + 1 if abs(r) < self.s.steady_rate else 0
+        if self.quiet >= 3 and tt > self.s.t_min:
+            self.outcome = self.at_rest_or_steady(u, record)
+            return self.outcome
+        return None
+
+    def at_rest_or_steady(self, u: np.ndarray, record: dict) -> str:
+        """The class of a run that no longer accelerates."""
+        if self.yield_stress and record["xmax"][-1] < self.arrest:
+            return "arrested"
+        if not self.yield_stress and self.problem.max_friction(u) < self.mu1:
+            return "creeping"
+        return "steady"
+
+
+def flowing_state(
+    params: LawParameters, kind: str, geometry: float, gravity: float = inc.GRAVITY,
+    number: float | None = None,
+) -> Callable[[np.ndarray], np.ndarray]:
+    """A flowing initial state, a function of the coordinate [m]: the profile of ``x = number``.
+
+    ``number`` (I or J) defaults to x0.
+
+    Incline: ``x = x0`` at every depth under the lithostatic pressure of a slope of 30 deg (a
+    Bagnold profile, or its semi-Poiseuille analogue for J); column: a parabola whose wall shear
+    rate is ``x0/t_s(P_w)`` at the pressure of driving ratio 1/2. Only the shape and size of a
+    flowing state matter here, not its exactness.
+    """
+    rho_b = inc.buoyant_density(params)
+    eta = params.fluid_viscosity
+    x = params.x0 if number is None else chk.positive("number", number)
+    if kind == "incline":
+        h = geometry
+        c = rho_b * gravity * math.cos(math.radians(30.0))
+        if params.law == "dry":
+            k = x * math.sqrt(c / params.grain_density) / params.grain_diameter
+            return lambda z: (2.0 / 3.0) * k * (h**1.5 - np.maximum(h - z, 0.0) ** 1.5)
+        return lambda z: x * c / eta * (h * z - 0.5 * z * z)
+    W = geometry
+    pw = col.wall_pressure_for_ratio(params, W, 0.5, gravity)
+    ts = (params.grain_diameter * math.sqrt(params.grain_density / pw)) if params.law == "dry" else eta / pw
+    U = x * W / (2.0 * ts)
+    return lambda y: U * (1.0 - (y / W) ** 2)
+
+
+def run_case(
+    params: LawParameters, kind: str, control: float, initial: str, settings: WindowSettings
+) -> RunOutcome:
+    """One classified transient: ``kind`` "incline" (control = slope [deg]) or "column" (ratio)."""
+    if kind not in ("incline", "column"):
+        raise ValueError(f"kind must be 'incline' or 'column', got {kind!r}")
+    if initial not in ("rest", "flowing"):
+        raise ValueError(f"initial must be 'rest' or 'flowing', got {initial!r}")
+    L, g = settings.geometry, settings.gravity
+    unit = math.sqrt(L / g)
+    delta = settings.regularization * params.x0
+    if kind == "incline":
+        n = 12 if settings.n_elements is None else settings.n_elements
+        problem = inc.incline_problem(params, control, L, n, settings.order, settings.grading, delta, g)
+    else:
+        n = 24 if settings.n_elements is None else settings.n_elements
+        beta = 3.0 if settings.grading is None else settings.grading
+        pw = col.wall_pressure_for_ratio(params, L, control, g)
+        problem = col.column_problem(params, L, pw, n, settings.order, beta, delta, g)
+    start = flowing_state(params, kind, L, g) if initial == "flowing" else "rest"
+    u0 = inc.initial_velocity(problem, start)
+    clf = _Classifier(problem, settings, unit, params)
+    series = integrate(
+        problem, u0, settings.first_step * unit, settings.t_end * unit, "bdf2",
+        dt_max=settings.t_end * unit, growth=settings.growth, monitor=clf,
+        velocity_scale=math.sqrt(g * L),
+    )
+    record = {"t": list(series.t), "mean": list(series.mean_velocity)}
+    a, r = clf.rates(record)
+    outcome = clf.outcome
+    if not outcome:  # reached t_end undecided
+        if a > 0.0 and r > settings.accelerating_rate:
+            outcome = "accelerating"
+        else:
+            outcome = clf.at_rest_or_steady(series.final_state, {"xmax": [series.max_number[-1]]})
+    return RunOutcome(
+        control=float(control), initial=initial, outcome=outcome, time=float(series.t[-1] / unit),
+        mean_velocity=float(series.mean_velocity[-1]), rate=float(r), acceleration=float(a),
+        max_number=float(series.max_number[-1]),
+    )
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """A measured threshold, with the bracket that the bisection closed."""
+
+    name: str  #: "start", "stop", "accelerate_from_rest", "accelerate_from_flowing"
+    value: float  #: midpoint of the final bracket (slope [deg] or ratio [-])
+    bracket: tuple[float, float]
+    predicted: float  #: atan(mu1) or atan(mu2) [deg], or mu1, mu2 for the column
+
+    @property
+    def error(self) -> float:
+        """``value - predicted``."""
+        return self.value - self.predicted
+
+
+@dataclass(frozen=True)
+class WindowResult:
+    """The window diagram and its thresholds (slopes in degrees, or driving ratios)."""
+
+    params: LawParameters
+    kind: str  #: "incline" or "column"
+    controls: np.ndarray
+    from_rest: tuple[str, ...]
+    from_flowing: tuple[str, ...]
+    thresholds: dict[str, Threshold] = field(default_factory=dict)
+    runs: tuple[RunOutcome, ...] = ()
+
+    @property
+    def delta_S(self) -> float:
+        """Measured lower threshold: mean of the start and stop thresholds (nan if not found)."""
+        vals = [self.thresholds[k].value for k in ("start", "stop") if k in self.thresholds]
+        return float(np.mean(vals)) if vals else math.nan
+
+    @property
+    def delta_D(self) -> float:
+        """Measured upper threshold: mean of the two acceleration thresholds (nan if not found)."""
+        vals = [self.thresholds[k].value for k in ("accelerate_from_rest", "accelerate_from_flowing")
+                if k in self.thresholds]
+        return float(np.mean(vals)) if vals else math.nan
+
+    @property
+    def predicted_S(self) -> float:
+        """atan(mu1) [deg] (incline) or mu1 (column)."""
+        return self.params.delta_S_deg if self.kind == "incline" else self.params.mu1
+
+    @property
+    def predicted_D(self) -> float:
+        """atan(mu2) [deg] (incline) or mu2 (column)."""
+        return self.params.delta_D_deg if self.kind == "incline" else self.params.mu2
+
+    def to_dict(self) -> dict:
+        """A JSON-ready summary."""
+        return {
+            "kind": self.kind, "params": self.params.name,
+            "controls": [float(c) for c in self.controls],
+            "from_rest": list(self.from_rest), "from_flowing": list(self.from_flowing),
+            "delta_S_measured": self.delta_S, "delta_S_predicted": self.predicted_S,
+            "delta_D_measured": self.delta_D, "delta_D_predicted": self.predicted_D,
+            "thresholds": {
+                k: {"value": t.value, "bracket": list(t.bracket), "predicted": t.predicted}
+                for k, t in self.thresholds.items()
+            },
+            "units": "deg" if self.kind == "incline" else "rho_b*g*W/P_w",
+        }
+
+
+_CRITERIA = {
+    # name: (initial state, set of outcomes counted as "below")
+    "start": ("rest", AT_REST),
+    "stop": ("flowing", AT_REST),
+    "accelerate_from_rest": ("rest", AT_REST + ("steady",)),
+    "accelerate_from_flowing": ("flowing", AT_REST + ("steady",)),
+}
+
+
+def _run_all(params, kind, jobs, settings, executor) -> list[RunOutcome]:
+    if executor is None:
+        return [run_case(params, kind, c, ini, settings) for c, ini in jobs]
+    futures = [executor.submit(run_case, params, kind, c, ini, settings) for c, ini in jobs]
+    return [f.result() for f in futures]
+
+
+def _check_controls(kind: str, controls: Sequence[float]) -> np.ndarray:
+    c = np.asarray(controls, dtype=float)
+    if c.ndim != 1 or c.size < 2:
+        raise ValueError(f"need at least two control values, got {controls!r}")
+    if not np.all(np.diff(c) > 0):
+        raise ValueError("control values must be strictly increasing")
+    for v in c:
+        if kind == "incline":
+            chk.slope("slope_deg", v)
+        else:
+            chk.positive("driving_ratio", v)
+    return c
+
+
+def scan(
+    params: LawParameters,
+    controls: Sequence[float],
+    kind: str = "incline",
+    settings: WindowSettings = WindowSettings(),
+    tolerance: float | None = None,
+    executor: cf.Executor | None | str = "process",
+    workers: int | None = None,
+) -> WindowResult:
+    """Classify runs at ``controls`` and bisect every threshold found to ``tolerance``.
+
+    ``tolerance`` defaults to 0.01 deg (incline) or 2e-4 (column ratio); ``tolerance=0`` skips the
+    bisection. ``executor``: ``"process"`` (a process pool of ``workers``, default the CPU count,
+    made and closed here), ``None`` (serial), or any :class:`concurrent.futures.Executor`.
+    """
+    c = _check_controls(kind, controls)
+    tol = (0.01 if kind == "incline" else 2e-4) if tolerance is None else float(tolerance)
+    if tol < 0:
+        raise ValueError(f"tolerance must be >= 0, got {tolerance!r}")
+    own = None
+    if executor == "process":
+        own = cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1)
+        executor = own
+    try:
+        jobs = [(v, ini) for v in c for ini in ("rest", "flowing")]
+        runs = _run_all(params, kind, jobs, settings, executor)
+        rest = tuple(r.outcome for r in runs if r.initial == "rest")
+        flowing = tuple(r.outcome for r in runs if r.initial == "flowing")
+        brackets: dict[str, list[float]] = {}
+        for name, (ini, below) in _CRITERIA.items():
+            outs = rest if ini == "rest" else flowing
+            for k in range(len(c) - 1):
+                if outs[k] in below and outs[k + 1] not in below:
+                    brackets[name] = [float(c[k]), float(c[k + 1])]
+                    break
+        all_runs = list(runs)
+        while tol > 0 and any(b[1] - b[0] > tol for b in brackets.values()):
+            active = [n for n, b in brackets.items() if b[1] - b[0] > tol]
+            mids = [0.5 * (brackets[n][0] + brackets[n][1]) for n in active]
+            res = _run_all(params, kind, [(m, _CRITERIA[n][0]) for n, m in zip(active, mids, strict=True)],
+                           settings, executor)
+            all_runs.extend(res)
+            for n, m, r in zip(active, mids, res, strict=True):
+                brackets[n][0 if r.outcome in _CRITERIA[n][1] else 1] = m
+    finally:
+        if own is not None:
+            own.shutdown()
+    if kind == "incline":
+        pred = {"S": params.delta_S_deg, "D": params.delta_D_deg}
+    else:
+        pred = {"S": params.mu1, "D": params.mu2}
+    thresholds = {
+        n: Threshold(n, 0.5 * (b[0] + b[1]), (b[0], b[1]), pred["S" if n in ("start", "stop") else "D"])
+        for n, b in brackets.items()
+    }
+    return WindowResult(params, kind, c, rest, flowing, thresholds, tuple(all_runs))
+
+
+def window_scan(
+    params: LawParameters,
+    slopes_deg: Sequence[float],
+    depth: float = 0.01,
+    settings: WindowSettings | None = None,
+    tolerance: float | None = None,
+    executor: cf.Executor | None | str = "process",
+    workers: int | None = None,
+) -> WindowResult:
+    """The inclined-plane window: :func:`scan` over slopes [deg] for a layer of ``depth`` [m]."""
+    s = WindowSettings(geometry=depth) if settings is None else settings
+    return scan(params, slopes_deg, "incline", s, tolerance, executor, workers)
+
+
+def column_window_scan(
+    params: LawParameters,
+    ratios: Sequence[float],
+    half_width: float = 0.01,
+    settings: WindowSettings | None = None,
+    tolerance: float | None = None,
+    executor: cf.Executor | None | str = "process",
+    workers: int | None = None,
+) -> WindowResult:
+    """The column window: :func:`scan` over driving ratios ``rho_b g W/P_w``."""
+    s = WindowSettings(geometry=half_width) if settings is None else settings
+    return scan(params, ratios, "column", s, tolerance, executor, workers)

@@ -1,0 +1,190 @@
+"""``granular-rheology incline | column | window``: the 1D flow solvers from the command line.
+
+A thin layer over :mod:`continuum`: each subcommand parses its options, calls one library
+function and prints the result (text, or JSON with ``--json``), with an optional plot.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+import numpy as np
+
+import continuum
+from constitutive.params import resolve
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--params", default="glass-beads", metavar="FILE|PRESET",
+                   help="parameter file or preset name (default: glass-beads)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--plot", metavar="FILE", help="write a plot to FILE (png, pdf, svg)")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``incline``, ``column`` and ``window`` subcommands."""
+    p = subparsers.add_parser("incline", help="steady (or transient) flow down an inclined plane")
+    _common(p)
+    p.add_argument("--slope", type=float, default=25.0, help="slope angle [deg] (default 25)")
+    p.add_argument("--depth", type=float, default=0.01, help="layer depth h [m] (default 0.01)")
+    p.add_argument("--elements", type=int, default=200, help="number of elements (default 200)")
+    p.add_argument("--order", type=int, default=2, choices=(1, 2), help="element degree (default 2)")
+    p.add_argument("--transient", type=float, metavar="T",
+                   help="run a transient from rest for T units of sqrt(h/g) instead of the steady solve")
+    p.add_argument("--dt", type=float, default=0.5, help="time step [sqrt(h/g)] (default 0.5)")
+    p.set_defaults(func=run_incline)
+
+    p = subparsers.add_parser("column", help="steady flow in a vertical column between rough walls")
+    _common(p)
+    p.add_argument("--half-width", type=float, default=0.01, help="half-width W [m] (default 0.01)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--wall-pressure", type=float, help="wall pressure P_w [Pa]")
+    g.add_argument("--ratio", type=float, default=0.5,
+                   help="driving ratio rho_b*g*W/P_w (default 0.5; ignored with --wall-pressure)")
+    p.add_argument("--elements", type=int, default=200, help="number of elements (default 200)")
+    p.add_argument("--order", type=int, default=2, choices=(1, 2), help="element degree (default 2)")
+    p.set_defaults(func=run_column)
+
+    p = subparsers.add_parser("window", help="measure delta_S and delta_D from transients")
+    _common(p)
+    p.add_argument("--geometry", choices=("incline", "column"), default="incline")
+    p.add_argument("--min", type=float, help="lowest slope [deg] or ratio (default: delta_S - 5 deg)")
+    p.add_argument("--max", type=float, help="highest slope [deg] or ratio (default: delta_D + 5 deg)")
+    p.add_argument("--count", type=int, default=41, help="number of control values (default 41)")
+    p.add_argument("--size", type=float, default=0.01, help="depth h or half-width W [m] (default 0.01)")
+    p.add_argument("--workers", type=int, help="worker processes (default: CPU count)")
+    p.add_argument("--tolerance", type=float,
+                   help="bisection tolerance (default 0.01 deg, or 2e-4 in ratio; 0: scan only)")
+    p.set_defaults(func=run_window)
+
+
+def _plot_profiles(path: str, x: np.ndarray, series: dict[str, np.ndarray], xlabel: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(series), figsize=(3.2 * len(series), 3.4), sharey=True)
+    for ax, (name, values) in zip(np.atleast_1d(axes), series.items(), strict=True):
+        ax.plot(values, x)
+        ax.set_xlabel(name)
+    np.atleast_1d(axes)[0].set_ylabel(xlabel)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def run_incline(args: argparse.Namespace) -> int:
+    """The ``incline`` subcommand."""
+    params = resolve(args.params)
+    if args.transient is not None:
+        unit = math.sqrt(args.depth / 9.81)
+        tr = continuum.solve_incline_transient(
+            params, args.slope, args.depth, args.transient * unit, args.dt * unit,
+            n_elements=args.elements, order=args.order,
+        )
+        sol = tr.final
+        extra = {"t_end": float(tr.series.t[-1]), "time_unit": unit,
+                 "surface_velocity_series": tr.series.probe_velocity.tolist()}
+    else:
+        sol = continuum.solve_incline_steady(params, args.slope, args.depth, args.elements, args.order)
+        extra = {}
+    label = "I" if params.law == "dry" else "J"
+    summary = {
+        "params": params.name, "slope_deg": sol.slope_deg, "depth_m": sol.depth,
+        "surface_velocity_m_s": sol.surface_velocity, "mean_velocity_m_s": sol.mean_velocity,
+        "flux_m2_s": sol.flux, "basal_stress_Pa": sol.basal_stress,
+        "weight_component_Pa": sol.weight_component, "newton_iterations": sol.newton_iterations,
+        **extra,
+    }
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        for k, v in summary.items():
+            if not isinstance(v, list):
+                print(f"{k:>24}: {v}")
+    if args.plot:
+        _plot_profiles(args.plot, sol.z, {"u [m/s]": sol.u, "shear rate [1/s]": sol.shear_rate,
+                                          label: sol.number, "mu": sol.mu}, "z [m]")
+    return 0
+
+
+def run_column(args: argparse.Namespace) -> int:
+    """The ``column`` subcommand."""
+    params = resolve(args.params)
+    pw = args.wall_pressure
+    if pw is None:
+        pw = continuum.wall_pressure_for_ratio(params, args.half_width, args.ratio)
+    sol = continuum.solve_column_steady(params, args.half_width, pw, args.elements, args.order)
+    summary = {
+        "params": params.name, "half_width_m": sol.half_width, "wall_pressure_Pa": sol.wall_pressure,
+        "driving_ratio": sol.driving_ratio, "centre_velocity_m_s": sol.centre_velocity,
+        "mean_velocity_m_s": sol.mean_velocity, "flux_m2_s": sol.flux,
+        "plug_half_width_m": sol.plug_half_width,
+        "plug_half_width_closed_form_m": continuum.closed_forms.plug_half_width(params, pw),
+        "wall_stress_Pa": sol.wall_stress, "newton_iterations": sol.newton_iterations,
+    }
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        for k, v in summary.items():
+            print(f"{k:>30}: {v}")
+    if args.plot:
+        label = "I" if params.law == "dry" else "J"
+        _plot_profiles(args.plot, sol.y, {"u [m/s]": sol.u, label: sol.number, "mu": sol.mu}, "y [m]")
+    return 0
+
+
+def run_window(args: argparse.Namespace) -> int:
+    """The ``window`` subcommand: prints measured delta_S, delta_D beside atan(mu1), atan(mu2)."""
+    params = resolve(args.params)
+    if args.count < 2:
+        raise ValueError(f"--count must be >= 2, got {args.count!r}")
+    if args.geometry == "incline":
+        lo = params.delta_S_deg - 5.0 if args.min is None else args.min
+        hi = params.delta_D_deg + 5.0 if args.max is None else args.max
+        res = continuum.window_scan(params, np.linspace(lo, hi, args.count), args.size,
+                                    tolerance=args.tolerance, workers=args.workers)
+    else:
+        lo = 0.5 * params.mu1 if args.min is None else args.min
+        hi = 1.2 * params.mu2 if args.max is None else args.max
+        res = continuum.column_window_scan(params, np.linspace(lo, hi, args.count), args.size,
+                                           tolerance=args.tolerance, workers=args.workers)
+    if args.json:
+        print(json.dumps(res.to_dict(), indent=2))
+    else:
+        unit = "deg" if res.kind == "incline" else ""
+        ref_s = "atan(mu1)" if res.kind == "incline" else "mu1"
+        ref_d = "atan(mu2)" if res.kind == "incline" else "mu2"
+        print(f"delta_S measured {res.delta_S:.4f} {unit}   {ref_s} = {res.predicted_S:.4f} {unit}")
+        print(f"delta_D measured {res.delta_D:.4f} {unit}   {ref_d} = {res.predicted_D:.4f} {unit}")
+        for name, t in res.thresholds.items():
+            print(f"  {name:>24}: {t.value:.4f} in [{t.bracket[0]:.4f}, {t.bracket[1]:.4f}]")
+    if args.plot:
+        _plot_window(args.plot, res)
+    return 0
+
+
+def _plot_window(path: str, res: continuum.WindowResult) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from continuum.window import OUTCOMES
+
+    fig, ax = plt.subplots(figsize=(6.4, 2.8))
+    for row, outs in ((1, res.from_rest), (0, res.from_flowing)):
+        ax.scatter(res.controls, [OUTCOMES.index(o) + 0.1 * row for o in outs], s=14,
+                   label="from rest" if row else "from a flowing state")
+    for v, name in ((res.predicted_S, "S"), (res.predicted_D, "D")):
+        ax.axvline(v, ls="--", c="k", lw=0.8)
+        ax.text(v, len(OUTCOMES) - 0.6, f"delta_{name}")
+    ax.set_yticks(range(len(OUTCOMES)), OUTCOMES)
+    ax.set_xlabel("slope [deg]" if res.kind == "incline" else "rho_b g W / P_w")
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
