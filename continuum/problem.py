@@ -128,5 +128,15 @@ class FlowProblem:
         return float(np.max(x))
 
     def max_friction(self, u: np.ndarray) -> float:
-        """The largest friction coefficient of the law over the state."""
-        return float(np.max(self.stress.friction(self.shear_rate(u), self.quadrature_pressure)))
+        """The largest friction coefficient of the law over the loaded part of the state.
+
+        Points where the pressure is below half its maximum are left out: at a free surface
+        ``P -> 0`` and the law's friction at the discrete shear rate there says nothing about the
+        flow (in a steady incline the friction is ``tan(zeta)`` at every depth, so the loaded
+        half of the layer carries the same information). With a uniform pressure (the column)
+        every point counts.
+        """
+        p = self.quadrature_pressure
+        loaded = p >= 0.5 * np.max(p)
+        mu = self.stress.friction(self.shear_rate(u), p)
+        return float(np.max(mu[loaded]))

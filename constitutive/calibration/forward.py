@@ -251,7 +251,7 @@ class ForwardCalibration:
             )
             table.append(row)
         fit = self.reference.law
-        return {
+        return json_safe({
             "kind": "forward calibration against the schematic MCT solver",
             "fitted": [
                 f"mu1, mu2, I0: eqmu3 fitted to the solver's flow curve at phi_ref={fit_phi(self)}",
@@ -271,7 +271,18 @@ class ForwardCalibration:
             },
             "states": [s.summary() for s in self.states],
             "settings": self.settings.to_dict(),
-        }
+        })
+
+
+def json_safe(obj: Any) -> Any:
+    """``obj`` with every non-finite float replaced by None (JSON has no NaN or inf)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    return obj
 
 
 def fit_phi(fc: ForwardCalibration) -> float:

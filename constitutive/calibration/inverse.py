@@ -23,7 +23,12 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from constitutive import _checks as chk
-from constitutive.calibration.forward import ForwardCalibration, ForwardSettings, forward_calibration
+from constitutive.calibration.forward import (
+    ForwardCalibration,
+    ForwardSettings,
+    forward_calibration,
+    json_safe,
+)
 from constitutive.mct import ITTModel
 from constitutive.params import GLASS_BEADS, LawParameters
 from constitutive.sweep import sweep_map
@@ -60,7 +65,7 @@ class InverseResult:
     def provenance(self, base: LawParameters | None = None, pressure: float = 100.0) -> dict[str, Any]:
         """JSON-ready report; says which numbers are fitted and which predicted."""
         fwd = self.forward.provenance(base, pressure)
-        return {
+        return json_safe({
             "kind": "inverse calibration of the schematic MCT solver to a measured mu(I)",
             "fitted": {
                 "targets": self.target,
@@ -75,7 +80,7 @@ class InverseResult:
             },
             "evaluations": self.evaluations,
             "forward": fwd,
-        }
+        })
 
 
 def _reference_only(settings: ForwardSettings) -> ForwardSettings:

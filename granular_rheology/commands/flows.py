@@ -14,6 +14,7 @@ import numpy as np
 
 import continuum
 from constitutive.params import resolve
+from continuum.plots import plot_profiles, plot_window
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -60,22 +61,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run_window)
 
 
-def _plot_profiles(path: str, x: np.ndarray, series: dict[str, np.ndarray], xlabel: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(series), figsize=(3.2 * len(series), 3.4), sharey=True)
-    for ax, (name, values) in zip(np.atleast_1d(axes), series.items(), strict=True):
-        ax.plot(values, x)
-        ax.set_xlabel(name)
-    np.atleast_1d(axes)[0].set_ylabel(xlabel)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-
-
 def run_incline(args: argparse.Namespace) -> int:
     """The ``incline`` subcommand."""
     params = resolve(args.params)
@@ -106,7 +91,7 @@ def run_incline(args: argparse.Namespace) -> int:
             if not isinstance(v, list):
                 print(f"{k:>24}: {v}")
     if args.plot:
-        _plot_profiles(args.plot, sol.z, {"u [m/s]": sol.u, "shear rate [1/s]": sol.shear_rate,
+        plot_profiles(args.plot, sol.z, {"u [m/s]": sol.u, "shear rate [1/s]": sol.shear_rate,
                                           label: sol.number, "mu": sol.mu}, "z [m]")
     return 0
 
@@ -133,7 +118,7 @@ def run_column(args: argparse.Namespace) -> int:
             print(f"{k:>30}: {v}")
     if args.plot:
         label = "I" if params.law == "dry" else "J"
-        _plot_profiles(args.plot, sol.y, {"u [m/s]": sol.u, label: sol.number, "mu": sol.mu}, "y [m]")
+        plot_profiles(args.plot, sol.y, {"u [m/s]": sol.u, label: sol.number, "mu": sol.mu}, "y [m]")
     return 0
 
 
@@ -163,28 +148,5 @@ def run_window(args: argparse.Namespace) -> int:
         for name, t in res.thresholds.items():
             print(f"  {name:>24}: {t.value:.4f} in [{t.bracket[0]:.4f}, {t.bracket[1]:.4f}]")
     if args.plot:
-        _plot_window(args.plot, res)
+        plot_window(args.plot, res)
     return 0
-
-
-def _plot_window(path: str, res: continuum.WindowResult) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from continuum.window import OUTCOMES
-
-    fig, ax = plt.subplots(figsize=(6.4, 2.8))
-    for row, outs in ((1, res.from_rest), (0, res.from_flowing)):
-        ax.scatter(res.controls, [OUTCOMES.index(o) + 0.1 * row for o in outs], s=14,
-                   label="from rest" if row else "from a flowing state")
-    for v, name in ((res.predicted_S, "S"), (res.predicted_D, "D")):
-        ax.axvline(v, ls="--", c="k", lw=0.8)
-        ax.text(v, len(OUTCOMES) - 0.6, f"delta_{name}")
-    ax.set_yticks(range(len(OUTCOMES)), OUTCOMES)
-    ax.set_xlabel("slope [deg]" if res.kind == "incline" else "rho_b g W / P_w")
-    ax.legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)

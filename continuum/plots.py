@@ -1,0 +1,67 @@
+"""Figures of the flow solvers: profiles and the window diagram (matplotlib, Agg backend)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from continuum.window import OUTCOMES, WindowResult
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_profiles(
+    path: str | Path, x: np.ndarray, series: dict[str, np.ndarray], xlabel: str,
+    reference: dict[str, np.ndarray] | None = None,
+) -> Path:
+    """One panel per profile, plotted against the cross-stream coordinate ``x``.
+
+    ``reference`` optionally adds a closed form (dashed) to the panels of the same name.
+    """
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(series), figsize=(3.2 * len(series), 3.4), sharey=True)
+    for ax, (name, values) in zip(np.atleast_1d(axes), series.items(), strict=True):
+        ax.plot(values, x, label="solver")
+        if reference and name in reference:
+            ax.plot(reference[name], x, "k--", lw=1, label="closed form")
+            ax.legend(fontsize=7)
+        ax.set_xlabel(name)
+    np.atleast_1d(axes)[0].set_ylabel(xlabel)
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def plot_window(path: str | Path, res: WindowResult) -> Path:
+    """Outcome against slope (or driving ratio), from rest and from a flowing state, with the
+    predicted thresholds (dashed) and the measured ones (dotted)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 2.8))
+    for row, outs in ((1, res.from_rest), (0, res.from_flowing)):
+        ax.scatter(res.controls, [OUTCOMES.index(o) + 0.1 * row for o in outs], s=14,
+                   label="from rest" if row else "from a flowing state")
+    for v, name in ((res.predicted_S, "S"), (res.predicted_D, "D")):
+        ax.axvline(v, ls="--", c="k", lw=0.8)
+        ax.text(v, len(OUTCOMES) - 0.6, f"delta_{name}")
+    for v in (res.delta_S, res.delta_D):
+        if math.isfinite(v):
+            ax.axvline(v, ls=":", c="tab:red", lw=1.2)
+    ax.set_yticks(range(len(OUTCOMES)), OUTCOMES)
+    ax.set_xlabel("slope [deg]" if res.kind == "incline" else "rho_b g W / P_w")
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

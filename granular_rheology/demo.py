@@ -1,0 +1,235 @@
+"""The main job: from the paper's microscopic model to flows, with a report.
+
+``run_demo(DemoSettings(out=...))``:
+
+1. calibrates the toy law against the embedded MCT solver: the inverse calibration finds the
+   solver parameters whose law matches the glass beads of Jop et al. (2006) at eps = 0.85, and
+   the forward calibration with them predicts M and Gamma(phi); writes ``parameters.json``;
+2. draws the solver's Phi(t) at several phi (two-step decay near phi_g), the flow curves, and mu
+   against Pe and I with the fitted law (the paper's Figs. 1-5);
+3. builds and validates the FMU from that parameter file and runs it in FMPy over a shear-rate
+   ramp of six decades, against the law evaluated in Python;
+4. runs a steady inclined-plane profile against the Bagnold solution and the window checks of the
+   incline and of the column, with the thresholds measured against atan(mu1), atan(mu2);
+5. writes ``report.md`` with the figures and a table of every number and where it came from.
+
+The solver's correlators are cached on disk (``cache_dir``), and numba caches its compiled code:
+a second run with unchanged inputs reuses both.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from constitutive import model as law_model
+from constitutive.calibration.forward import ForwardSettings
+from constitutive.calibration.inverse import inverse_calibration
+from constitutive.calibration.plots import plot_fig5, plot_flow_curves, plot_mu_I
+from constitutive.mct import ITTModel, glass_transition_packing_fraction
+from constitutive.params import GLASS_BEADS, LawParameters
+from granular_rheology.report import Report
+
+
+def default_cache_dir() -> Path:
+    """``$GRANULAR_RHEOLOGY_CACHE``, else ``$XDG_CACHE_HOME/granular-rheology`` (``~/.cache``)."""
+    env = os.environ.get("GRANULAR_RHEOLOGY_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "granular-rheology"
+
+
+@dataclass(frozen=True)
+class DemoSettings:
+    """What the demo runs. ``reduced=True`` is a smaller job for tests (fewer states and slopes)."""
+
+    out: Path = Path("granular-rheology-report")
+    eps: float = 0.85
+    target: LawParameters = GLASS_BEADS
+    reduced: bool = False
+    cache_dir: Path | None = field(default_factory=default_cache_dir)
+    quiet: bool | None = None  #: None: progress on a terminal only
+
+    def forward_settings(self) -> ForwardSettings:
+        """The forward-calibration settings of the demo (smaller when reduced)."""
+        model: dict[str, Any] = {}
+        if self.cache_dir is not None:
+            model["cache_dir"] = str(Path(self.cache_dir) / "mct")
+        if self.reduced:
+            phi_g = glass_transition_packing_fraction(self.eps)
+            return ForwardSettings(
+                eps=self.eps, phis=(round(phi_g - 0.025, 6), round(phi_g + 0.03, 6)), n_pe=12,
+                decades=7.0, model=model,
+            )
+        return ForwardSettings(eps=self.eps, model=model)
+
+
+class _Log:
+    def __init__(self, quiet: bool | None) -> None:
+        self.quiet = bool(quiet)
+        self.t0 = time.perf_counter()
+
+    def __call__(self, msg: str) -> None:
+        if not self.quiet:
+            print(f"[{time.perf_counter() - self.t0:6.1f}s] {msg}", file=sys.stderr, flush=True)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_correlators(model: ITTModel, eps: float, phis: list[float], path: Path) -> Path:
+    """Quiescent Phi(t) at several packing fractions on a log time axis (two-step decay)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    phi_g = glass_transition_packing_fraction(eps)
+    for phi in phis:
+        sol = model.correlator(phi, eps, 0.0)
+        keep = sol.t > 0
+        ax.semilogx(sol.t[keep], sol.phi[keep], label=f"phi = {phi:.3f}{' (glass)' if phi >= phi_g else ''}")
+    ax.set_xlabel("t omega_c")
+    ax.set_ylabel("Phi(t)")
+    ax.set_title(f"quiescent correlators, eps = {eps:g}, phi_g = {phi_g:.4f}")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def fmu_ramp(fmu: Path, params: LawParameters, n: int = 61) -> dict[str, Any]:
+    """Run the FMU in FMPy over a shear-rate ramp of six decades; compare with the Python law."""
+    from fmpy import simulate_fmu
+
+    h = 0.01
+    rates = np.logspace(-3, 3, n)
+    table = np.zeros(n, dtype=[("time", float), ("shear_rate", float), ("pressure", float),
+                               ("fluid_viscosity", float)])
+    table["time"] = np.arange(n) * h
+    table["shear_rate"] = rates
+    table["pressure"] = 1000.0
+    table["fluid_viscosity"] = params.fluid_viscosity
+    res = simulate_fmu(str(fmu), start_time=0.0, stop_time=n * h, step_size=h, input=table,
+                       output=["shear_rate", "pressure", "mu", "shear_stress", "inertial_number"])
+    g, p = res["shear_rate"][1:], res["pressure"][1:]
+    want = law_model.evaluate(params, g, p)
+    err = float(np.max(np.abs(res["mu"][1:] / want.mu - 1.0)))
+    return {"shear_rate": g, "mu_fmu": res["mu"][1:], "mu_python": np.asarray(want.mu),
+            "inertial_number": res["inertial_number"][1:], "max_relative_error": err, "steps": n}
+
+
+def plot_fmu_ramp(ramp: dict[str, Any], path: Path) -> Path:
+    """The FMU's mu over the ramp against the Python law."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    ax.semilogx(ramp["inertial_number"], ramp["mu_python"], "-", lw=3, alpha=0.4,
+                label="constitutive (Python)")
+    ax.semilogx(ramp["inertial_number"], ramp["mu_fmu"], "k.", ms=4, label="FMU in FMPy")
+    ax.set_xlabel("I")
+    ax.set_ylabel("mu")
+    ax.set_title(f"FMU over a shear-rate ramp: max rel. error {ramp['max_relative_error']:.1e}")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def run_demo(settings: DemoSettings | None = None) -> Path:
+    """Run the whole job; returns the path of ``report.md``."""
+    s = settings or DemoSettings()
+    out = Path(s.out)
+    out.mkdir(parents=True, exist_ok=True)
+    log = _Log(s.quiet)
+    rep = Report(f"Granular rheology from three time scales: demo report (eps = {s.eps:g})")
+    rep.section(
+        "What this is",
+        "The toy law mu(I, Wi) = mu1/(1 + M/Wi) + (mu2 - mu1)/(1 + I0/I) of Coquand, Kranz & Sperl, "
+        "calibrated against the embedded schematic mode-coupling solver, packaged as an FMI 2.0 "
+        "FMU and driven in an inclined plane and a vertical column.",
+    )
+    for k, v in (("mu1", s.target.mu1), ("mu2", s.target.mu2), ("I0", s.target.I0)):
+        rep.number(f"target {k}", v, "-", "input", s.target.source)
+
+    # 1. calibration --------------------------------------------------------------------------
+    log("calibrating the law against the MCT solver (inverse, then forward)")
+    inv = inverse_calibration(s.target, s.forward_settings(), quiet=s.quiet)
+    fc = inv.forward
+    params = inv.law_parameters(s.target)
+    param_file = params.save(out / "parameters.json", provenance=inv.provenance(s.target))
+    for k, v in inv.solver_parameters.items():
+        rep.number(f"solver {k}", v, "-", "fitted", "inverse calibration to the target mu(I)")
+    for k in ("mu1", "mu2", "I0"):
+        rep.number(f"calibrated {k}", inv.achieved[k], "-", "fitted",
+                   f"eqmu3 fit at phi_ref = {fc.settings.reference_phi():.4f}; rel. error "
+                   f"{inv.relative_error[k]:.1e}")
+    rep.number("M", fc.M, "-", "predicted", "eqmu3 fits of the liquid states (geometric mean)")
+    for st in fc.states:
+        rep.number(f"Gamma(phi = {st.phi:.4f})", st.Gamma, "omega_c", "predicted",
+                   "final decay of the quiescent correlator")
+    rep.number("worst relative RMS of the fits", fc.worst_rms, "-", "measured", "eqmu2/eqmu3 vs solver")
+
+    # 2. solver figures -------------------------------------------------------------------------
+    log("drawing the solver's correlators and flow curves")
+    model = ITTModel(**fc.settings.solver_model())
+    phi_g = glass_transition_packing_fraction(s.eps)
+    phis = [round(phi_g + o, 4) for o in ((-0.05, -0.01, -0.001, 0.02) if not s.reduced else (-0.02, 0.02))]
+    plot_correlators(model, s.eps, phis, out / "fig_phi_t.png")
+    plot_flow_curves(fc, out / "fig1_flow_curves.png")
+    plot_fig5(fc, out / "fig5_mu_Pe.png")
+    plot_mu_I(fc, out / "fig4_mu_I.png")
+    rep.section(
+        "The microscopic model",
+        f"Schematic F12 mode-coupling model with the granular mapping, eps = {s.eps:g}, glass "
+        f"transition phi_g = {phi_g:.4f} (Kranz, Sperl & Zippelius 2010). Near phi_g the quiescent "
+        "correlator decays in two steps; above it, it arrests (Gamma = 0). Flow curves end at the "
+        "Bagnold point of the power balance (stars).",
+        [("fig_phi_t.png", "Phi(t) at several packing fractions"),
+         ("fig1_flow_curves.png", "flow curves sigma(Pe)"),
+         ("fig5_mu_Pe.png", "mu against Pe: solver and fitted law (Fig. 5)"),
+         ("fig4_mu_I.png", "mu against I: solver points, Bagnold points and the calibrated mu(I)")],
+    )
+
+    # 3. FMU ------------------------------------------------------------------------------------
+    log("building and validating the FMU, running it in FMPy")
+    from fmu_build import build_fmu, validate
+
+    fmu = build_fmu(param_file, out)
+    problems = validate(fmu)
+    ramp = fmu_ramp(fmu, params)
+    plot_fmu_ramp(ramp, out / "fig_fmu_ramp.png")
+    rep.number("FMU validation findings", float(len(problems)), "-", "measured", "fmpy.validation")
+    rep.number("FMU vs Python, max relative error of mu", ramp["max_relative_error"], "-", "measured",
+               f"FMPy, {ramp['steps']} steps over six decades of shear rate")
+    rep.section(
+        "The FMU",
+        f"`{fmu.name}` (FMI 2.0 co-simulation, built with pythonfmu from `parameters.json`). "
+        + ("FMPy's validation reports nothing." if not problems
+           else "Validation findings: " + "; ".join(problems)),
+        [("fig_fmu_ramp.png", "the FMU's mu over a shear-rate ramp against the Python law")],
+    )
+
+    # 4. flows ----------------------------------------------------------------------------------
+    log("running the inclined plane and column")
+    from granular_rheology import demo_flows
+
+    demo_flows.run(params, out, rep, reduced=s.reduced, log=log)
+
+    path = rep.write(out)
+    log(f"wrote {path}")
+    return path
+
+
+__all__ = ["DemoSettings", "default_cache_dir", "run_demo"]

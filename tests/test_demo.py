@@ -1,0 +1,90 @@
+"""The main job (issue 7): the demo's report on a reduced setting, and the README's promise."""
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from constitutive.calibration.forward import ForwardSettings, forward_calibration
+from constitutive.params import GLASS_BEADS, LawParameters
+from granular_rheology.demo import DemoSettings, run_demo
+
+ROOT = Path(__file__).resolve().parents[1]
+FIGURES = {
+    "fig_phi_t.png", "fig1_flow_curves.png", "fig5_mu_Pe.png", "fig4_mu_I.png", "fig_fmu_ramp.png",
+    "fig_incline_profile.png", "fig_window_incline.png", "fig_window_column.png",
+}
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo")
+    path = run_demo(DemoSettings(out=out, reduced=True, cache_dir=out / "cache", quiet=True))
+    return path
+
+
+def test_report_holds_every_figure(report):
+    text = report.read_text()
+    linked = set(re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text))
+    assert linked == FIGURES
+    for name in linked:
+        data = (report.parent / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000, name
+
+
+def test_report_numbers_table_says_where_each_number_came_from(report):
+    text = report.read_text()
+    table = text[text.index("## Numbers"):]
+    rows = [r for r in table.splitlines() if r.startswith("| ") and not r.startswith(("| quantity", "| ---"))]
+    origins = {r.split("|")[4].strip() for r in rows}
+    assert origins == {"input", "fitted", "predicted", "measured"}
+    assert any("measured delta_S" in r for r in rows) and any("atan(mu1)" in r for r in rows)
+
+
+def test_demo_parameter_file_is_the_calibrated_glass_bead_law(report):
+    params = LawParameters.load(report.parent / "parameters.json")
+    # the inverse calibration matches Jop et al. (2006) within 2 %
+    for k in ("mu1", "mu2", "I0"):
+        assert getattr(params, k) == pytest.approx(getattr(GLASS_BEADS, k), rel=0.02)
+    prov = json.loads((report.parent / "parameters.json").read_text())["provenance"]
+    assert "predicted" in prov and "fitted" in prov
+
+
+def test_demo_fmu_is_valid(report):
+    from fmu_build import validate
+
+    assert validate(report.parent / "GranularRheology.fmu") == []
+
+
+def test_measured_thresholds_sit_on_the_friction_angles(report):
+    text = report.read_text()
+
+    def value(name):
+        row = next(r for r in text.splitlines() if r.startswith(f"| {name} |"))
+        return float(row.split("|")[2])
+
+    assert value("measured delta_S (incline)") == pytest.approx(value("atan(mu1)"), abs=0.1)
+    assert value("measured delta_D (incline)") == pytest.approx(value("atan(mu2)"), abs=0.1)
+
+
+def test_second_calibration_reuses_the_solver_cache(tmp_path, monkeypatch):
+    settings = ForwardSettings(phis=(0.5, 0.55), n_pe=8, decades=7.0, model={"cache_dir": str(tmp_path)})
+    first = forward_calibration(settings, executor="serial", quiet=True)
+    assert any(tmp_path.rglob("*.npz"))
+
+    def no_solver(*args, **kwargs):
+        raise AssertionError("the solver ran although every input was cached")
+
+    monkeypatch.setattr("constitutive.mct.correlator.solve_canonical", no_solver)
+    again = forward_calibration(settings, executor="serial", quiet=True)
+    assert again.law_parameters() == first.law_parameters()
+
+
+def test_readme_opens_with_the_two_commands_and_ci_runs_the_second():
+    readme = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```bash\n(.*?)\n```", readme, flags=re.S)
+    main_job, tests = blocks[0].strip(), blocks[1].strip()
+    assert "granular-rheology demo" in main_job and "pip install" in main_job
+    assert "pytest" in tests and "pip install" in tests
+    assert tests in (ROOT / ".ci" / "run").read_text()
