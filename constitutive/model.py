@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike
 from constitutive import _checks as chk
 from constitutive import laws, numbers
 from constitutive.params import LawParameters
-from constitutive.regimes import Regime, regime_of_state
+from constitutive.regimes import Regime, regime_of_state, regime_of_valid_state
 
 
 @dataclass(frozen=True)
@@ -120,6 +120,22 @@ def evaluate_point(
     tau = mu * p
     visc = tau / g if g > 0.0 else float(zero_rate_viscosity(params, p, eta))
     return LawState(mu, tau, visc, I, J, Wi)
+
+
+def evaluate_point_with_regime(
+    params: LawParameters,
+    shear_rate: float,
+    pressure: float,
+    fluid_viscosity: float | None = None,
+) -> tuple[LawState, Regime]:
+    """:func:`evaluate_point` and :func:`regime` of one state, validated once (the FMU's step)."""
+    state = evaluate_point(params, shear_rate, pressure, fluid_viscosity)
+    eta = params.fluid_viscosity if fluid_viscosity is None else float(fluid_viscosity)
+    cell = regime_of_valid_state(
+        float(shear_rate), float(pressure), params.grain_diameter, params.grain_density, eta,
+        params.Gamma,
+    )
+    return state, cell
 
 
 def zero_rate_viscosity(

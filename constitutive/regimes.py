@@ -55,9 +55,18 @@ def classify_time_scales(
     tf = chk.nonnegative_float("t_ff", t_ff)
     te = chk.nonnegative_float("t_eta", t_eta)
     tG = chk.nonnegative_float("t_Gamma", t_Gamma)
+    return _classify(tg, tf, te, tG, _separation(separation))
+
+
+def _separation(separation: float) -> float:
     sep = chk.positive_float("separation", separation)
     if sep < 1.0:
         raise ValueError(f"separation must be >= 1, got {separation!r}")
+    return sep
+
+
+def _classify(tg: float, tf: float, te: float, tG: float, sep: float) -> Regime:
+    """tabReg for validated time scales (see :func:`classify_time_scales`)."""
     if math.isinf(tg):
         return Regime.AT_REST
     suspension = te > tf
@@ -90,8 +99,15 @@ def regime_of_state(
     rho = chk.positive_float("grain_density", grain_density)
     eta = chk.nonnegative_float("fluid_viscosity", fluid_viscosity)
     G = chk.nonnegative_float("Gamma", Gamma)
+    return regime_of_valid_state(g, p, d, rho, eta, G, _separation(separation))
+
+
+def regime_of_valid_state(
+    g: float, p: float, d: float, rho: float, eta: float, G: float, separation: float = 10.0
+) -> Regime:
+    """:func:`regime_of_state` for inputs already validated (the per-step path of the FMU)."""
     t_gamma = math.inf if g == 0.0 else 1.0 / g
     t_ff = math.inf if p == 0.0 else d * math.sqrt(rho / p)
     t_eta = (0.0 if eta == 0.0 else math.inf) if p == 0.0 else eta / p
     t_Gamma = math.inf if G == 0.0 else 1.0 / G
-    return classify_time_scales(t_gamma, t_ff, t_eta, t_Gamma, separation)
+    return _classify(t_gamma, t_ff, t_eta, t_Gamma, separation)

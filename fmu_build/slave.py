@@ -34,6 +34,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
+import operator
 import os
 import sys
 import types
@@ -123,7 +124,15 @@ PARAMETERS: tuple[str, ...] = tuple(v.name for v in VARIABLES if v.causality == 
 OUTPUTS: tuple[str, ...] = tuple(v.name for v in VARIABLES if v.causality == "output")
 _REAL_OUTPUTS = tuple(n for n in OUTPUTS if n != "regime")
 _SETTABLE_ORDER = INPUTS + PARAMETERS
+_real_outputs_of = operator.attrgetter(*_REAL_OUTPUTS)  # the LawState fields, in output order
+_STRESS = _REAL_OUTPUTS.index("shear_stress")
 _SETTABLE = frozenset(_SETTABLE_ORDER)
+_settable_values = operator.attrgetter(*_SETTABLE_ORDER)  # a tuple of the current values
+_parameter_values = operator.attrgetter(*PARAMETERS)
+_input_values = operator.attrgetter(*INPUTS)
+#: Variables stored as plain attributes: in step mode they are read directly (outputs are current
+#: after every fmi2DoStep; only initialization mode evaluates on read).
+_PLAIN = frozenset(INPUTS + PARAMETERS + OUTPUTS)
 _TYPES = {"Real": fmivar.Real, "Integer": fmivar.Integer, "String": fmivar.String}
 
 
@@ -272,7 +281,7 @@ class GranularRheology(Fmi2Slave):
     # -- the law -------------------------------------------------------------------------------
     def _parameters(self) -> Any:
         """The current parameters as a ``LawParameters`` (None, with ``_params_error``, if invalid)."""
-        key = tuple(getattr(self, n) for n in PARAMETERS)
+        key = _parameter_values(self)
         if key != self._params_key:
             self._params_key = key
             try:
@@ -297,9 +306,8 @@ class GranularRheology(Fmi2Slave):
 
     def _evaluate(self) -> dict[str, float] | str:
         """The outputs at the current inputs, or the message explaining why there are none."""
-        for name in INPUTS:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+        for name, value in zip(INPUTS, _input_values(self), strict=True):
+            if type(value) is not float and (isinstance(value, bool) or not isinstance(value, (int, float))):
                 return f"input {name} must be a number, got {value!r}"
         error = self._input_error()
         if error:
@@ -309,18 +317,18 @@ class GranularRheology(Fmi2Slave):
             return self._params_error
         g, p, eta = float(self.shear_rate), float(self.pressure), float(self.fluid_viscosity)
         rate = abs(g)
-        state = self._law.model.evaluate_point(params, rate, p, eta)
-        outputs = {name: float(getattr(state, name)) for name in _REAL_OUTPUTS}
+        state, cell = self._law.model.evaluate_point_with_regime(params, rate, p, eta)
+        values = [float(v) for v in _real_outputs_of(state)]
         if g < 0.0:
-            outputs["shear_stress"] = -outputs["shear_stress"]
-        bad = [n for n, v in outputs.items() if math.isnan(v)]
-        if bad:
+            values[_STRESS] = -values[_STRESS]
+        if any(v != v for v in values):  # NaN
+            bad = [n for n, v in zip(_REAL_OUTPUTS, values, strict=True) if math.isnan(v)]
             return (
                 f"the law gives NaN for {', '.join(bad)} at shear_rate={g!r} 1/s, pressure={p!r} Pa, "
                 f"fluid_viscosity={eta!r} Pa.s"
             )
-        outputs = {n: _finite(v) for n, v in outputs.items()}
-        outputs["regime"] = int(self._law.model.regime(params, rate, p, eta))
+        outputs = dict(zip(_REAL_OUTPUTS, map(_finite, values), strict=True))
+        outputs["regime"] = int(cell)
         return outputs
 
     def _refresh(self) -> bool:
@@ -329,7 +337,7 @@ class GranularRheology(Fmi2Slave):
         The law is stateless: when the inputs and parameters are those of the current outputs (inputs
         held over several steps), the outputs are kept as they are.
         """
-        at = tuple(getattr(self, n) for n in _SETTABLE_ORDER)
+        at = _settable_values(self)
         if at == self._evaluated_at:
             self._stale = False
             return True
@@ -394,7 +402,10 @@ class GranularRheology(Fmi2Slave):
                 out.append(default)
                 continue
             try:
-                out.append(type(default)(self.vars[vr].getter()))
+                if self._mode == "step" and var.name in _PLAIN:  # the per-step path
+                    out.append(type(default)(getattr(self, var.name)))
+                else:
+                    out.append(type(default)(self.vars[vr].getter()))
             except Exception as exc:  # noqa: BLE001
                 self.log(f"get{kind} of {var.name} failed: {exc}", fmi.Fmi2Status.error)
                 out.append(default)

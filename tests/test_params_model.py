@@ -163,3 +163,10 @@ def test_evaluate_point_rejects_bad_input():
         model.evaluate_point(GLASS_BEADS, 1.0, float("nan"))
     with pytest.raises(ValueError, match="shear_rate"):
         model.evaluate_point(GLASS_BEADS, -1.0, 1.0)
+
+
+def test_point_with_regime_is_evaluate_point_and_regime():
+    for g, p in ((0.0, 100.0), (3.0, 100.0), (1e4, 1.0), (2.0, 0.0)):
+        state, cell = model.evaluate_point_with_regime(BOYER_SUSPENSION, g, p, 0.3)
+        assert state == model.evaluate_point(BOYER_SUSPENSION, g, p, 0.3)
+        assert cell is model.regime(BOYER_SUSPENSION, g, p, 0.3)
