@@ -44,6 +44,10 @@ class Regime(IntEnum):
         return self.name.replace("SUSPENSION_", "").replace("_", " ").lower()
 
 
+_DRY_CELLS = tuple(Regime(k) for k in range(1, 6))
+_SUSPENSION_CELLS = tuple(Regime(k) for k in range(6, 11))
+
+
 def classify_time_scales(
     t_gamma: float, t_ff: float, t_eta: float, t_Gamma: float, separation: float = 10.0
 ) -> Regime:
@@ -71,16 +75,15 @@ def _classify(tg: float, tf: float, te: float, tG: float, sep: float) -> Regime:
         return Regime.AT_REST
     suspension = te > tf
     t_short = te if suspension else tf
-    offset = 5 if suspension else 0
     if tG < tg:  # long-time decay by structural relaxation, independent of advection
-        cell = Regime.NEWTONIAN if tG <= sep * t_short else Regime.STRONGLY_COUPLED
+        cell = 0 if tG <= sep * t_short else 1  # Newtonian, strongly coupled
     elif tg > sep * t_short:
-        cell = Regime.QUASI_STATIC
+        cell = 2  # quasi-static
     elif tg * sep >= t_short:
-        cell = Regime.DENSE_LIQUID
+        cell = 3  # dense liquid
     else:
-        cell = Regime.DILUTE_LIQUID
-    return Regime(cell.value + offset)
+        cell = 4  # dilute liquid (dilute viscous)
+    return (_SUSPENSION_CELLS if suspension else _DRY_CELLS)[cell]
 
 
 def regime_of_state(

@@ -133,6 +133,11 @@ _input_values = operator.attrgetter(*INPUTS)
 #: Variables stored as plain attributes: in step mode they are read directly (outputs are current
 #: after every fmi2DoStep; only initialization mode evaluates on read).
 _PLAIN = frozenset(INPUTS + PARAMETERS + OUTPUTS)
+#: kind -> {value reference: name} of the variables a master may set.
+_SETTABLE_BY_KIND: dict[str, dict[int, str]] = {
+    kind: {vr: v.name for vr, v in enumerate(VARIABLES) if v.kind == kind and v.name in _SETTABLE}
+    for kind in ("Real", "Integer", "String")
+}
 _TYPES = {"Real": fmivar.Real, "Integer": fmivar.Integer, "String": fmivar.String}
 
 
@@ -381,15 +386,18 @@ class GranularRheology(Fmi2Slave):
     # -- variable access: log misuse instead of raising (an exception would be fmi2Fatal) ------
     def _set(self, kind: str, vrs: list[int], values: list[Any]) -> None:
         try:
+            settable = _SETTABLE_BY_KIND.get(kind, {})
             for vr, value in zip(vrs, values, strict=True):
+                name = settable.get(vr)
+                if name is not None:
+                    setattr(self, name, value)
+                    self._stale = True
+                    continue
                 var = VARIABLES[vr] if 0 <= vr < len(VARIABLES) else None
                 if var is None or var.kind != kind:
                     self.log(f"no {kind} variable with value reference {vr}", fmi.Fmi2Status.error)
-                elif var.name not in _SETTABLE:
-                    self.log(f"variable {var.name} ({var.causality}) cannot be set", fmi.Fmi2Status.error)
                 else:
-                    setattr(self, var.name, value)
-                    self._stale = True
+                    self.log(f"variable {var.name} ({var.causality}) cannot be set", fmi.Fmi2Status.error)
         except Exception as exc:  # noqa: BLE001
             self.log(f"set{kind} failed: {type(exc).__name__}: {exc}", fmi.Fmi2Status.error)
 

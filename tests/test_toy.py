@@ -147,3 +147,9 @@ def test_shear_modulus_two_step_decay():
 def test_bad_form_is_rejected():
     with pytest.raises(ValueError, match="form"):
         toy.K0(1.0, GC, "taylor")
+
+
+@pytest.mark.parametrize("eps", [0.0, -0.2, 1.5, float("nan")])
+def test_restitution_outside_zero_one_is_rejected(eps):
+    with pytest.raises(ValueError, match="eps"):
+        toy.dissipation_rate(eps)
