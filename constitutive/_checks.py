@@ -11,11 +11,13 @@ from numpy.typing import ArrayLike, NDArray
 
 
 def _first_bad(x: NDArray[np.float64], ok: NDArray[np.bool_]) -> float:
-    return float(x[~ok].flat[0]) if x.ndim else float(x)
+    return float(np.broadcast_to(x, ok.shape)[~ok].flat[0]) if ok.ndim else float(x)
 
 
 def as_array(name: str, value: ArrayLike) -> NDArray[np.float64]:
     """Convert to a float array; a non-numeric value raises ``ValueError`` naming ``name``."""
+    if value is None:
+        raise ValueError(f"{name} must be numeric, got None")
     try:
         return np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -28,6 +30,15 @@ def nonnegative(name: str, value: ArrayLike) -> NDArray[np.float64]:
     ok = x >= 0.0
     if not ok.all():
         raise ValueError(f"{name} must be >= 0 (and not NaN), got {_first_bad(x, ok)!r}")
+    return x
+
+
+def nonnegative_finite(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    """``0 <= value < inf`` everywhere (a physical input: a shear rate, a pressure, ...)."""
+    x = as_array(name, value)
+    ok = (x >= 0.0) & np.isfinite(x)
+    if not ok.all():
+        raise ValueError(f"{name} must be finite and >= 0, got {_first_bad(x, ok)!r}")
     return x
 
 
@@ -91,6 +102,14 @@ def nonnegative_float(name: str, value: float) -> float:
     if not value >= 0.0:
         raise ValueError(f"{name} must be >= 0 (and not NaN), got {float(value)!r}")
     return float(value)
+
+
+def nonnegative_finite_float(name: str, value: float) -> float:
+    """Scalar ``0 <= value < inf``, without numpy."""
+    v = nonnegative_float(name, value)
+    if v == float("inf"):
+        raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
+    return v
 
 
 def positive_float(name: str, value: float) -> float:

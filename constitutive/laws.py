@@ -57,12 +57,12 @@ def mu_point(x: float, Wi: float, mu1: float, mu2: float, x0: float, M: float) -
 
 
 def _check_frictions(mu1: ArrayLike, mu2: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-    m1 = chk.nonnegative("mu1", mu1)
+    m1 = chk.nonnegative_finite("mu1", mu1)
     m2 = chk.finite("mu2", mu2)
     bad = m2 < m1
     if np.any(bad):
-        b1 = np.broadcast_to(m1, bad.shape)[bad].flat[0]
-        b2 = np.broadcast_to(m2, bad.shape)[bad].flat[0]
+        b1 = float(np.broadcast_to(m1, bad.shape)[bad].flat[0])
+        b2 = float(np.broadcast_to(m2, bad.shape)[bad].flat[0])
         raise ValueError(f"mu2 must be >= mu1 (delta_D >= delta_S), got mu1={b1!r}, mu2={b2!r}")
     return m1, m2
 
@@ -88,7 +88,7 @@ def mu_I_Wi(I: ArrayLike, Wi: ArrayLike, mu1: float, mu2: float, I0: float, M: f
     wi = chk.nonnegative("Wi", Wi)
     m1, m2 = _check_frictions(mu1, mu2)
     i0 = chk.positive("I0", I0)
-    mm = chk.nonnegative("M", M)
+    mm = chk.nonnegative_finite("M", M)
     return chk.scalar_or_array(m1 * _relaxation(wi, mm) + (m2 - m1) * _coupling(ii, i0))
 
 
@@ -102,7 +102,7 @@ def mu_J_Wi(J: ArrayLike, Wi: ArrayLike, mu1: float, mu2: float, J0: float, M: f
     wi = chk.nonnegative("Wi", Wi)
     m1, m2 = _check_frictions(mu1, mu2)
     j0 = chk.positive("J0", J0)
-    mm = chk.nonnegative("M", M)
+    mm = chk.nonnegative_finite("M", M)
     return chk.scalar_or_array(m1 * _relaxation(wi, mm) + (m2 - m1) * _coupling(jj, j0))
 
 
@@ -168,8 +168,10 @@ def number_for_mu(
     target = chk.finite("mu", mu)
     m1, m2 = _check_frictions(mu1, mu2)
     a0 = chk.positive("x0", x0)
-    mm = chk.nonnegative("M", M)
+    mm = chk.nonnegative_finite("M", M)
     c = chk.nonnegative("wi_per_x", wi_per_x)
+    if np.any(c == 0.0):
+        raise ValueError("wi_per_x must be > 0 (inf when Gamma = 0), got 0")
     dm = m2 - m1
     yield_mu = np.where((mm == 0.0) | np.isinf(c), m1, 0.0)
     out = np.empty(np.broadcast(target, m1, m2, a0, mm, c).shape)

@@ -44,11 +44,11 @@ def short_time(
 
     ``x = gdot * short_time`` is I or J; at zero pressure it is inf.
     """
-    p = chk.nonnegative("pressure", pressure)
+    p = chk.nonnegative_finite("pressure", pressure)
     with np.errstate(divide="ignore"):
         if params.law == "dry":
             return params.grain_diameter * np.sqrt(params.grain_density / p)
-        eta = chk.nonnegative(
+        eta = chk.nonnegative_finite(
             "fluid_viscosity", params.fluid_viscosity if fluid_viscosity is None else fluid_viscosity
         )
         return np.where(eta == 0.0, 0.0, eta / p)
@@ -68,9 +68,9 @@ def evaluate(
     viscosity its ``gdot -> 0`` limit (inf with a yield stress, the Newtonian viscosity
     ``P (mu1/(M Gamma) + (mu2 - mu1) t_s/x0)`` otherwise); at ``P = 0`` the stress is 0.
     """
-    g = chk.nonnegative("shear_rate", shear_rate)
-    p = chk.nonnegative("pressure", pressure)
-    eta = chk.nonnegative(
+    g = chk.nonnegative_finite("shear_rate", shear_rate)
+    p = chk.nonnegative_finite("pressure", pressure)
+    eta = chk.nonnegative_finite(
         "fluid_viscosity", params.fluid_viscosity if fluid_viscosity is None else fluid_viscosity
     )
     I = np.asarray(numbers.inertial_number(g, p, params.grain_diameter, params.grain_density))
@@ -104,9 +104,9 @@ def evaluate_point(
 
     Same definitions, limits and errors as :func:`evaluate` (tests hold the two together).
     """
-    g = chk.nonnegative_float("shear_rate", shear_rate)
-    p = chk.nonnegative_float("pressure", pressure)
-    eta = chk.nonnegative_float(
+    g = chk.nonnegative_finite_float("shear_rate", shear_rate)
+    p = chk.nonnegative_finite_float("pressure", pressure)
+    eta = chk.nonnegative_finite_float(
         "fluid_viscosity", params.fluid_viscosity if fluid_viscosity is None else fluid_viscosity
     )
     if g == 0.0:
@@ -179,7 +179,14 @@ def number_for_friction(
     At fixed pressure ``Wi = x / (Gamma t_s)``; see :func:`constitutive.laws.number_for_mu` for the
     limits (0 at or below the yield value, inf at or above mu2).
     """
+    if np.any(np.asarray(pressure) == 0.0):
+        raise ValueError(
+            "pressure must be > 0 to invert the law (at zero pressure the stress is 0 whatever the "
+            f"shear rate), got {pressure!r}"
+        )
     ts = short_time(params, pressure, fluid_viscosity)
+    if params.law == "suspension" and np.any(ts == 0.0):
+        raise ValueError("fluid_viscosity must be > 0 to invert the suspension law, got 0")
     with np.errstate(divide="ignore"):
         wi_per_x = np.inf if params.Gamma == 0.0 else 1.0 / (params.Gamma * ts)
     return laws.number_for_mu(mu, params.mu1, params.mu2, params.x0, params.M, wi_per_x)

@@ -105,8 +105,8 @@ def inertial_number(
     ``shear_rate`` [1/s] >= 0, ``pressure`` [Pa] >= 0, grain diameter ``d`` [m] > 0, grain material
     density ``rho_p`` [kg/m^3] > 0. ``gdot = 0`` gives 0; ``P = 0`` at ``gdot > 0`` gives inf.
     """
-    g = chk.nonnegative("shear_rate", shear_rate)
-    p = chk.nonnegative("pressure", pressure)
+    g = chk.nonnegative_finite("shear_rate", shear_rate)
+    p = chk.nonnegative_finite("pressure", pressure)
     dd = chk.positive("d", d)
     rho = chk.positive("rho_p", rho_p)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -119,9 +119,9 @@ def viscous_number(shear_rate: ArrayLike, pressure: ArrayLike, eta_f: ArrayLike)
 
     ``eta_f`` [Pa s] >= 0 is the interstitial fluid viscosity. ``gdot = 0`` or ``eta_f = 0`` gives 0.
     """
-    g = chk.nonnegative("shear_rate", shear_rate)
-    p = chk.nonnegative("pressure", pressure)
-    eta = chk.nonnegative("eta_f", eta_f)
+    g = chk.nonnegative_finite("shear_rate", shear_rate)
+    p = chk.nonnegative_finite("pressure", pressure)
+    eta = chk.nonnegative_finite("eta_f", eta_f)
     with np.errstate(divide="ignore", invalid="ignore"):
         num = eta * g
         out = np.where(num == 0.0, 0.0, num / p)
@@ -134,8 +134,8 @@ def weissenberg_number(shear_rate: ArrayLike, Gamma: ArrayLike) -> Float:
     ``Gamma`` [1/s] >= 0 is the structural relaxation rate; ``Gamma = 0`` (no structural
     relaxation: a glass, yielding) gives ``Wi = inf`` for every shear rate, zero included.
     """
-    g = chk.nonnegative("shear_rate", shear_rate)
-    G = chk.nonnegative("Gamma", Gamma)
+    g = chk.nonnegative_finite("shear_rate", shear_rate)
+    G = chk.nonnegative_finite("Gamma", Gamma)
     with np.errstate(divide="ignore", invalid="ignore"):
         out = np.where(G == 0.0, np.inf, g / np.where(G == 0.0, 1.0, G))
     return chk.scalar_or_array(out)
@@ -150,7 +150,7 @@ def collision_frequency(
     ``mass`` the grain mass [kg], ``d`` the diameter [m].
     """
     p = chk.packing_fraction("phi", phi)
-    T = chk.nonnegative("temperature", temperature)
+    T = chk.nonnegative_finite("temperature", temperature)
     m = chk.positive("mass", mass)
     dd = chk.positive("d", d)
     return chk.scalar_or_array(24.0 * p * contact_value(p, chi) * np.sqrt(T / (math.pi * m)) / dd)
@@ -158,7 +158,7 @@ def collision_frequency(
 
 def peclet_number(shear_rate: ArrayLike, omega_c: ArrayLike) -> Float:
     """Peclet number ``Pe = gdot / omega_c`` (section II.C): advection against collisions."""
-    g = chk.nonnegative("shear_rate", shear_rate)
+    g = chk.nonnegative_finite("shear_rate", shear_rate)
     w = chk.positive("omega_c", omega_c)
     return chk.scalar_or_array(g / w)
 

@@ -78,6 +78,10 @@ class LawParameters:
                 f"fluid_density must be below grain_density, got {self.fluid_density!r} "
                 f">= {self.grain_density!r} (the grains would not settle)"
             )
+        if self.phi_m is not None and (
+            isinstance(self.phi_m, bool) or not isinstance(self.phi_m, (int, float))
+        ):
+            raise ValueError(f"phi_m must be a number or null, got {self.phi_m!r}")
         if self.phi_m is not None and not 0.0 < float(self.phi_m) < 0.64:
             raise ValueError(f"phi_m must lie in (0, 0.64), got {self.phi_m!r}")
 

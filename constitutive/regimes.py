@@ -59,7 +59,7 @@ def classify_time_scales(
     tf = chk.nonnegative_float("t_ff", t_ff)
     te = chk.nonnegative_float("t_eta", t_eta)
     tG = chk.nonnegative_float("t_Gamma", t_Gamma)
-    return _classify(tg, tf, te, tG, _separation(separation))
+    return _classify(tg, tf, te, tG, _separation(separation), te > tf)
 
 
 def _separation(separation: float) -> float:
@@ -69,11 +69,10 @@ def _separation(separation: float) -> float:
     return sep
 
 
-def _classify(tg: float, tf: float, te: float, tG: float, sep: float) -> Regime:
+def _classify(tg: float, tf: float, te: float, tG: float, sep: float, suspension: bool) -> Regime:
     """tabReg for validated time scales (see :func:`classify_time_scales`)."""
     if math.isinf(tg):
         return Regime.AT_REST
-    suspension = te > tf
     t_short = te if suspension else tf
     if tG < tg:  # long-time decay by structural relaxation, independent of advection
         cell = 0 if tG <= sep * t_short else 1  # Newtonian, strongly coupled
@@ -113,4 +112,6 @@ def regime_of_valid_state(
     t_ff = math.inf if p == 0.0 else d * math.sqrt(rho / p)
     t_eta = (0.0 if eta == 0.0 else math.inf) if p == 0.0 else eta / p
     t_Gamma = math.inf if G == 0.0 else 1.0 / G
-    return _classify(t_gamma, t_ff, t_eta, t_Gamma, separation)
+    # t_eta > t_ff  <=>  eta > d sqrt(rho P): well defined at P = 0, where both times are inf
+    # and the viscous one wins (t_eta/t_ff = eta/(d sqrt(rho P)) -> inf) as soon as eta > 0.
+    return _classify(t_gamma, t_ff, t_eta, t_Gamma, separation, eta > d * math.sqrt(rho * p))

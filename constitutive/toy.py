@@ -90,14 +90,33 @@ def K1(Wi: ArrayLike, gamma_c: float, form: str = "pade") -> Float:
     gb = math.sqrt(math.pi / 2.0) * gc
     u = _inverse_wi(Wi)
     if form == "exact":
-        with np.errstate(invalid="ignore"):
-            # 1 - x erfcx(x)*sqrt(pi) with x = u gamma_c/sqrt 2; at u = inf the limit is 0.
-            x = u * gc / math.sqrt(2.0)
-            val = np.where(np.isinf(u), 0.0, 1.0 - math.sqrt(math.pi) * x * erfcx(x))
-        return chk.scalar_or_array(0.25 * gc * gc * val)
+        x = u * gc / math.sqrt(2.0)
+        return chk.scalar_or_array(0.25 * gc * gc * _one_minus_sqrtpi_x_erfcx(x))
     if form == "improved":
         return chk.scalar_or_array(0.25 * gb * gb * _pade_factor(u, gb) ** 2)
     return chk.scalar_or_array(0.25 * gb * gb * _pade_factor(u, gb))
+
+
+#: Above this argument ``1 - sqrt(pi) x erfcx(x)`` is summed from its asymptotic series (the
+#: direct difference cancels: at x = 30 it keeps about 12 digits, at x = 1e4 none).
+_SERIES_X = 30.0
+
+
+def _one_minus_sqrtpi_x_erfcx(x: np.ndarray) -> np.ndarray:
+    """``1 - sqrt(pi) x erfcx(x)`` for ``x >= 0`` (0 at x = inf), without cancellation.
+
+    For large x: ``1/(2x^2) - 3/(4x^4) + 15/(8x^6) - 105/(16x^8) + 945/(32x^10)`` (from the
+    asymptotic expansion of erfcx; truncation error below 1e-13 relative for x > 30).
+    """
+    x = np.asarray(x, dtype=float)
+    out = np.empty_like(x)
+    big = x > _SERIES_X
+    small = ~big
+    with np.errstate(invalid="ignore"):
+        out[small] = 1.0 - math.sqrt(math.pi) * x[small] * erfcx(x[small])
+        y = 1.0 / (x[big] * x[big])
+        out[big] = y * (0.5 + y * (-0.75 + y * (1.875 + y * (-6.5625 + y * 29.53125))))
+    return out
 
 
 def _k0_shape(Wi: ArrayLike, gamma_c: float, form: str) -> np.ndarray:

@@ -158,7 +158,7 @@ def solve_column_steady(
     if ratio >= params.mu2:
         raise ValueError(
             f"driving ratio rho_b*g*W/P_w={ratio:.6g} is at or above mu2={params.mu2:.6g}: "
-            "no steady state exists (the column accelerates); use solve_column_transient"
+            "no steady state exists (the column accelerates); run a transient (solve_column_transient)"
         )
     u, its = steady.solve_steady(problem, None, newton_settings, math.sqrt(gravity * half_width))
     plug = 1e3 * regularization if plug_number is None else plug_number

@@ -206,7 +206,8 @@ def solve_incline_steady(
     if math.tan(math.radians(slope_deg)) >= params.mu2:
         raise ValueError(
             f"slope_deg={slope_deg!r} is at or above delta_D={params.delta_D_deg:.4f} deg: "
-            "no steady state exists (the layer accelerates); use solve_incline_transient"
+            "no steady state exists (the layer accelerates); run a transient "
+            "(solve_incline_transient, or --transient T on the command line)"
         )
     u, its = steady.solve_steady(problem, None, newton_settings, velocity_scale(depth, gravity))
     return _solution(params, slope_deg, problem, u, its)

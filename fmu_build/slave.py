@@ -15,7 +15,14 @@ Behaviour, in FMI terms:
   dimensionless numbers, the regime code); calculated parameters ``delta_S`` and ``delta_D``.
 * Outputs are evaluated in initialization mode whenever they are read (from the current inputs
   and parameters), again at ``fmi2ExitInitializationMode`` and at every ``fmi2DoStep`` from the
-  inputs set before the step. A negative shear rate gives the law at ``|gdot|`` with the shear
+  inputs set before the step; a read after new inputs are set, before the next step, evaluates
+  them too (the law is algebraic: direct feedthrough, as the ModelStructure declares).
+* The law's parameters have variability ``fixed``: setting one after
+  ``fmi2ExitInitializationMode`` is refused with an error message (the value is ignored).
+* pythonfmu lets a slave return a non-OK status only from ``fmi2DoStep`` (``fmi2Discard``); a
+  problem found elsewhere (bad inputs at ``fmi2ExitInitializationMode``, misuse of a variable, a
+  state blob that is not this FMU's) is logged as an error and the next ``fmi2DoStep`` is
+  discarded if the inputs are still bad. A negative shear rate gives the law at ``|gdot|`` with the shear
   stress's sign reversed (mu, the viscosity and the numbers stay non-negative).
 * Infinite values of the law (``Wi`` when ``Gamma = 0``, ``I`` and ``J`` at zero pressure, the
   viscosity at rest with a yield stress) are output as :data:`INFINITY_CAP` = 1e300.
@@ -133,6 +140,7 @@ _input_values = operator.attrgetter(*INPUTS)
 #: Variables stored as plain attributes: in step mode they are read directly (outputs are current
 #: after every fmi2DoStep; only initialization mode evaluates on read).
 _PLAIN = frozenset(INPUTS + PARAMETERS + OUTPUTS)
+_FIXED = frozenset(PARAMETERS)  #: variability "fixed": settable only up to initialization
 #: kind -> {value reference: name} of the variables a master may set.
 _SETTABLE_BY_KIND: dict[str, dict[int, str]] = {
     kind: {vr: v.name for vr, v in enumerate(VARIABLES) if v.kind == kind and v.name in _SETTABLE}
@@ -389,6 +397,13 @@ class GranularRheology(Fmi2Slave):
             settable = _SETTABLE_BY_KIND.get(kind, {})
             for vr, value in zip(vrs, values, strict=True):
                 name = settable.get(vr)
+                if name is not None and self._mode == "step" and name in _FIXED:
+                    self.log(
+                        f"parameter {name} is fixed: it can be set only before "
+                        f"fmi2ExitInitializationMode (FMI 2.0); the value {value!r} is ignored",
+                        fmi.Fmi2Status.error,
+                    )
+                    continue
                 if name is not None:
                     setattr(self, name, value)
                     self._stale = True
@@ -402,6 +417,10 @@ class GranularRheology(Fmi2Slave):
             self.log(f"set{kind} failed: {type(exc).__name__}: {exc}", fmi.Fmi2Status.error)
 
     def _get(self, kind: str, vrs: list[int], default: Any) -> list[Any]:
+        if self._stale and self._mode == "step":
+            # inputs set since the last step: the law is algebraic (direct feedthrough, as the
+            # ModelStructure declares), so the outputs follow the inputs at once
+            self._refresh()
         out = []
         for vr in vrs:
             var = VARIABLES[vr] if 0 <= vr < len(VARIABLES) else None

@@ -210,7 +210,7 @@ def run_demo(settings: DemoSettings | None = None) -> Path:
     problems = validate(fmu)
     ramp = fmu_ramp(fmu, params)
     plot_fmu_ramp(ramp, out / "fig_fmu_ramp.png")
-    rep.number("FMU validation findings", float(len(problems)), "-", "measured", "fmpy.validation")
+    rep.number("FMU validation findings", str(len(problems)), "-", "measured", "fmpy.validation")
     rep.number("FMU vs Python, max relative error of mu", ramp["max_relative_error"], "-", "measured",
                f"FMPy, {ramp['steps']} steps over six decades of shear rate")
     rep.section(

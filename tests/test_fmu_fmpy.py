@@ -378,3 +378,19 @@ def test_200_instantiate_free_cycles_without_failure_or_memory_growth(unzipped: 
     gc.collect()
     growth = _rss_bytes() - before
     assert growth < 4 * 2**20, f"RSS grew by {growth / 2**20:.1f} MiB over 200 cycles"
+
+
+def test_outputs_follow_new_inputs_before_the_next_step(instance: Instance) -> None:
+    # direct feedthrough: a get after a set sees the law at the new inputs
+    instance.set(shear_rate=40.0, pressure=800.0)
+    got = instance.outputs()
+    want = expected(GLASS_BEADS, 40.0, 800.0, 0.0)
+    assert got["mu"] == pytest.approx(want["mu"], rel=1e-12)
+
+
+def test_fixed_parameter_cannot_change_after_initialization(instance: Instance) -> None:
+    before = instance.outputs()["mu"]
+    instance.set(mu1=0.1)
+    instance.step()
+    assert instance.outputs()["mu"] == before
+    assert any("mu1" in m and "fixed" in m for _, m in instance.messages)

@@ -170,3 +170,25 @@ def test_point_with_regime_is_evaluate_point_and_regime():
         state, cell = model.evaluate_point_with_regime(BOYER_SUSPENSION, g, p, 0.3)
         assert state == model.evaluate_point(BOYER_SUSPENSION, g, p, 0.3)
         assert cell is model.regime(BOYER_SUSPENSION, g, p, 0.3)
+
+
+def test_regime_at_zero_pressure_is_the_limit_of_small_pressure():
+    # t_eta/t_ff = eta/(d sqrt(rho P)) grows without bound as P -> 0: a suspension stays one
+    for params, eta in ((BOYER_SUSPENSION, 2.0), (GLASS_BEADS, 0.0)):
+        assert model.regime(params, 5.0, 0.0, eta) is model.regime(params, 5.0, 1e-12, eta)
+
+
+@pytest.mark.parametrize("bad", [float("inf"), float("nan"), -1.0])
+def test_non_finite_physical_inputs_are_errors_in_both_paths(bad):
+    for f in (model.evaluate, model.evaluate_point):
+        with pytest.raises(ValueError, match="shear_rate"):
+            f(GLASS_BEADS, bad, 100.0)
+        with pytest.raises(ValueError, match="pressure"):
+            f(GLASS_BEADS, 1.0, bad)
+        with pytest.raises(ValueError, match="fluid_viscosity"):
+            f(BOYER_SUSPENSION, 1.0, 100.0, bad)
+
+
+def test_inverting_the_law_at_zero_pressure_is_an_error():
+    with pytest.raises(ValueError, match="pressure"):
+        model.shear_rate_for_friction(GLASS_BEADS.replace(Gamma=1.0, M=0.3), 0.3, 0.0)

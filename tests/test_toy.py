@@ -153,3 +153,13 @@ def test_bad_form_is_rejected():
 def test_restitution_outside_zero_one_is_rejected(eps):
     with pytest.raises(ValueError, match="eps"):
         toy.dissipation_rate(eps)
+
+
+def test_exact_K1_keeps_its_1_over_4u2_asymptote_at_tiny_Wi():
+    # the direct 1 - sqrt(pi) x erfcx(x) cancels at large x; the series must carry it on
+    for wi in (1e-4, 1e-8, 1e-12):
+        u = 1 / wi
+        assert toy.K1(wi, GC, "exact") * 4 * u * u == pytest.approx(1.0, rel=1e-6)
+    # and the two branches join smoothly at the switch
+    x = np.array([29.999, 30.001])
+    np.testing.assert_allclose(np.diff(toy._one_minus_sqrtpi_x_erfcx(x)), -0.002 / 30**3, rtol=0.05)

@@ -26,7 +26,12 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``incline``, ``column`` and ``window`` subcommands."""
-    p = subparsers.add_parser("incline", help="steady (or transient) flow down an inclined plane")
+    p = subparsers.add_parser(
+        "incline", help="steady (or transient) flow down an inclined plane",
+        description="A layer of depth h on a rough base at a slope: lithostatic pressure, no slip at "
+        "the base, stress-free surface. Steady Newton solve (between atan(mu1) and atan(mu2)) or, "
+        "with --transient, implicit BDF2 from rest. scikit-fem, graded P1/P2 elements.",
+    )
     _common(p)
     p.add_argument("--slope", type=float, default=25.0, help="slope angle [deg] (default 25)")
     p.add_argument("--depth", type=float, default=0.01, help="layer depth h [m] (default 0.01)")
@@ -37,7 +42,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--dt", type=float, default=0.5, help="time step [sqrt(h/g)] (default 0.5)")
     p.set_defaults(func=run_incline)
 
-    p = subparsers.add_parser("column", help="steady flow in a vertical column between rough walls")
+    p = subparsers.add_parser(
+        "column", help="steady flow in a vertical column between rough walls",
+        description="Flow under gravity between two rough walls 2W apart with a confining wall "
+        "pressure P_w: a central plug and shear zones at the walls. The driving ratio "
+        "rho_b g W/P_w plays the role of tan(slope).",
+    )
     _common(p)
     p.add_argument("--half-width", type=float, default=0.01, help="half-width W [m] (default 0.01)")
     g = p.add_mutually_exclusive_group()
@@ -48,7 +58,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--order", type=int, default=2, choices=(1, 2), help="element degree (default 2)")
     p.set_defaults(func=run_column)
 
-    p = subparsers.add_parser("window", help="measure delta_S and delta_D from transients")
+    p = subparsers.add_parser(
+        "window", help="measure delta_S and delta_D from transients",
+        description="Run transients from rest and from a flowing state over a range of slopes (or "
+        "column driving ratios), classify each (arrested, creeping, steady, accelerating), bisect "
+        "the thresholds, and print them beside atan(mu1), atan(mu2) (mu1, mu2 for the column).",
+    )
     _common(p)
     p.add_argument("--geometry", choices=("incline", "column"), default="incline")
     p.add_argument("--min", type=float, help="lowest slope [deg] or ratio (default: delta_S - 5 deg)")

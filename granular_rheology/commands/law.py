@@ -45,13 +45,17 @@ def table(params_spec: str, rates: list[float], pressure: float, eta: float | No
                 "mu": float(np.atleast_1d(state.mu)[k]),
                 "shear_stress": float(np.atleast_1d(state.shear_stress)[k]),
                 "effective_viscosity": visc if math.isfinite(visc) else "inf",
-                "inertial_number": float(np.atleast_1d(state.inertial_number)[k]),
-                "viscous_number": float(np.atleast_1d(state.viscous_number)[k]),
+                "inertial_number": _finite_or_str(np.atleast_1d(state.inertial_number)[k]),
+                "viscous_number": _finite_or_str(np.atleast_1d(state.viscous_number)[k]),
                 "weissenberg_number": _finite_or_str(np.atleast_1d(state.weissenberg_number)[k]),
                 "regime": model.regime(params, float(g), pressure, eta).label,
             }
         )
     return {"parameters": params.to_dict(), "rows": rows}
+
+
+def _cell(v: float | str) -> str:
+    return f"{v:9.3g}" if isinstance(v, float) else f"{v:>9}"
 
 
 def _finite_or_str(x: float) -> float | str:
@@ -61,25 +65,26 @@ def _finite_or_str(x: float) -> float | str:
 def run(args: argparse.Namespace) -> int:
     out = table(args.params, args.shear_rate, args.pressure, args.fluid_viscosity)
     if args.json:
-        print(json.dumps(out, indent=2))
+        print(json.dumps(out, indent=2, allow_nan=False))
         return 0
     p = out["parameters"]
     print(
         f"law {p['law']} ({p['name']}): mu1={p['mu1']:.4g} mu2={p['mu2']:.4g} "
         f"I0={p['I0']:.4g} J0={p['J0']:.4g} M={p['M']:.4g} Gamma={p['Gamma']:.4g} 1/s"
     )
+    number, key = ("I", "inertial_number") if p["law"] == "dry" else ("J", "viscous_number")
     head = (
         f"{'gdot [1/s]':>11} {'P [Pa]':>9} {'mu':>8} {'tau [Pa]':>10} {'eta [Pa s]':>11} "
-        f"{'I':>9} {'Wi':>9}  regime"
+        f"{number:>9} {'Wi':>9}  regime"
     )
     print(head)
     for r in out["rows"]:
         eta = r["effective_viscosity"]
         eta_s = f"{eta:11.4g}" if isinstance(eta, float) else f"{eta:>11}"
-        wi = r["weissenberg_number"]
-        wi_s = f"{wi:9.3g}" if isinstance(wi, float) else f"{wi:>9}"
+        wi_s = _cell(r["weissenberg_number"])
+        x_s = _cell(r[key])
         print(
             f"{r['shear_rate']:11.4g} {r['pressure']:9.4g} {r['mu']:8.4f} {r['shear_stress']:10.4g} "
-            f"{eta_s} {r['inertial_number']:9.3g} {wi_s}  {r['regime']}"
+            f"{eta_s} {x_s} {wi_s}  {r['regime']}"
         )
     return 0
