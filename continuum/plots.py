@@ -7,16 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from constitutive.plotting import pyplot, save
 from continuum.window import OUTCOMES, WindowResult
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def plot_profiles(
@@ -27,7 +19,7 @@ def plot_profiles(
 
     ``reference`` optionally adds a closed form (dashed) to the panels of the same name.
     """
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(series), figsize=(3.2 * len(series), 3.4), sharey=True)
     for ax, (name, values) in zip(np.atleast_1d(axes), series.items(), strict=True):
         ax.plot(values, x, label="solver")
@@ -36,17 +28,13 @@ def plot_profiles(
             ax.legend(fontsize=7)
         ax.set_xlabel(name)
     np.atleast_1d(axes)[0].set_ylabel(xlabel)
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save(fig, path)
 
 
 def plot_window(path: str | Path, res: WindowResult) -> Path:
     """Outcome against slope (or driving ratio), from rest and from a flowing state, with the
     predicted thresholds (dashed) and the measured ones (dotted)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 2.8))
     for row, outs in ((1, res.from_rest), (0, res.from_flowing)):
         ax.scatter(res.controls, [OUTCOMES.index(o) + 0.1 * row for o in outs], s=14,
@@ -60,8 +48,4 @@ def plot_window(path: str | Path, res: WindowResult) -> Path:
     ax.set_yticks(range(len(OUTCOMES)), OUTCOMES)
     ax.set_xlabel("slope [deg]" if res.kind == "incline" else "rho_b g W / P_w")
     ax.legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save(fig, path)

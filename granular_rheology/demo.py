@@ -34,6 +34,7 @@ from constitutive.calibration.inverse import inverse_calibration
 from constitutive.calibration.plots import plot_fig5, plot_flow_curves, plot_mu_I
 from constitutive.mct import ITTModel, glass_transition_packing_fraction
 from constitutive.params import GLASS_BEADS, LawParameters
+from constitutive.plotting import pyplot, save
 from granular_rheology.report import Report
 
 
@@ -81,18 +82,10 @@ class _Log:
             print(f"[{time.perf_counter() - self.t0:6.1f}s] {msg}", file=sys.stderr, flush=True)
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
 
 def plot_correlators(model: ITTModel, eps: float, phis: list[float], path: Path) -> Path:
     """Quiescent Phi(t) at several packing fractions on a log time axis (two-step decay)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4))
     phi_g = glass_transition_packing_fraction(eps)
     for phi in phis:
@@ -103,10 +96,7 @@ def plot_correlators(model: ITTModel, eps: float, phis: list[float], path: Path)
     ax.set_ylabel("Phi(t)")
     ax.set_title(f"quiescent correlators, eps = {eps:g}, phi_g = {phi_g:.4f}")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def fmu_ramp(fmu: Path, params: LawParameters, n: int = 61) -> dict[str, Any]:
@@ -132,7 +122,7 @@ def fmu_ramp(fmu: Path, params: LawParameters, n: int = 61) -> dict[str, Any]:
 
 def plot_fmu_ramp(ramp: dict[str, Any], path: Path) -> Path:
     """The FMU's mu over the ramp against the Python law."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4))
     ax.semilogx(ramp["inertial_number"], ramp["mu_python"], "-", lw=3, alpha=0.4,
                 label="constitutive (Python)")
@@ -141,10 +131,7 @@ def plot_fmu_ramp(ramp: dict[str, Any], path: Path) -> Path:
     ax.set_ylabel("mu")
     ax.set_title(f"FMU over a shear-rate ramp: max rel. error {ramp['max_relative_error']:.1e}")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def run_demo(settings: DemoSettings | None = None) -> Path:

@@ -158,12 +158,9 @@ def fit_law(
 
 def plot_fit(data: CalibrationData, result: FitResult, path: str | Path) -> Path:
     """Data with the fitted law (top) and relative residuals (bottom), as a PNG."""
-    import matplotlib
+    from constitutive.plotting import pyplot, save
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax, axr) = plt.subplots(2, 1, figsize=(6, 6), sharex=True, height_ratios=[3, 1])
+    fig, (ax, axr) = pyplot().subplots(2, 1, figsize=(6, 6), sharex=True, height_ratios=[3, 1])
     order = np.argsort(data.x)
     ax.semilogx(data.x, data.mu, "o", ms=4, label="data")
     Wi = data.Wi if result.form.endswith("_Wi") else None
@@ -176,11 +173,7 @@ def plot_fit(data: CalibrationData, result: FitResult, path: str | Path) -> Path
     axr.axhline(0.0, color="k", lw=0.8)
     axr.set_xlabel(data.kind)
     axr.set_ylabel("relative residual")
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    return save(fig, path)
 
 
 def calibrate_csv(

@@ -8,22 +8,14 @@ from pathlib import Path
 import numpy as np
 
 from constitutive.calibration.forward import ForwardCalibration
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from constitutive.plotting import pyplot, save
 
 
 def plot_fig5(fc: ForwardCalibration, path: str | Path, against: str = "Pe") -> Path:
     """mu against Pe (or I) per packing fraction: solver points and the fitted law (Fig. 5)."""
     if against not in ("Pe", "I"):
         raise ValueError(f"against must be 'Pe' or 'I', got {against!r}")
-    plt = _pyplot()
+    plt = pyplot()
     n = len(fc.states)
     cols = min(3, n)
     rows = math.ceil(n / cols)
@@ -41,16 +33,12 @@ def plot_fig5(fc: ForwardCalibration, path: str | Path, against: str = "Pe") -> 
         ax.set_visible(False)
     axes.flat[0].legend(fontsize=7)
     fig.suptitle(f"flow curves and fitted law, eps = {fc.settings.eps:g}")
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save(fig, path)
 
 
 def plot_flow_curves(fc: ForwardCalibration, path: str | Path) -> Path:
     """sigma/(nT) against Pe for every packing fraction (the paper's Fig. 1)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for s in fc.states:
         sigma = s.mu * s.pressure
@@ -60,18 +48,14 @@ def plot_flow_curves(fc: ForwardCalibration, path: str | Path) -> Path:
     ax.set_ylabel("sigma / (n T)")
     ax.set_title("flow curves (stars: Bagnold points)")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save(fig, path)
 
 
 def plot_mu_I(fc: ForwardCalibration, path: str | Path) -> Path:
     """mu against I: every solver point, the Bagnold points, and the calibrated law (Fig. 4-5)."""
     from constitutive import laws
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for s in fc.states:
         ax.semilogx(s.I, s.mu, ".", ms=3, label=f"phi = {s.phi:.3f}")
@@ -82,8 +66,4 @@ def plot_mu_I(fc: ForwardCalibration, path: str | Path) -> Path:
     ax.set_xlabel("I")
     ax.set_ylabel("mu")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save(fig, path)

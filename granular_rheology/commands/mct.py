@@ -42,21 +42,16 @@ def _write_json(path: str | None, data: Mapping[str, object]) -> None:
 
 
 def _plot(path: str, sol: mct.CorrelatorSolution, title: str) -> None:
-    import matplotlib
+    from constitutive.plotting import pyplot, save
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5, 3.5))
+    fig, ax = pyplot().subplots(figsize=(5, 3.5))
     m = sol.t > 0
     ax.semilogx(sol.t[m], sol.phi[m])
     ax.set_xlabel("t (reduced)")
     ax.set_ylabel("Phi(t)")
     ax.set_title(title)
     ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save(fig, path)
 
 
 def _summary(sol: mct.CorrelatorSolution) -> dict[str, float]:
