@@ -306,31 +306,18 @@ class GranularRheology(Fmi2Slave):
                 self._params_error = f"invalid parameter: {exc}"
         return self._params_value
 
-    def _input_error(self) -> str:
-        """A message naming the first bad input and its value ('' when all are valid)."""
-        g, p, eta = self.shear_rate, self.pressure, self.fluid_viscosity
-        if not math.isfinite(g):
-            return f"input shear_rate must be finite, got {g!r} 1/s"
-        if not (math.isfinite(p) and p >= 0.0):
-            return f"input pressure must be finite and >= 0, got {p!r} Pa"
-        if not (math.isfinite(eta) and eta >= 0.0):
-            return f"input fluid_viscosity must be finite and >= 0, got {eta!r} Pa.s"
-        return ""
-
     def _evaluate(self) -> dict[str, float] | str:
         """The outputs at the current inputs, or the message explaining why there are none."""
-        for name, value in zip(INPUTS, _input_values(self), strict=True):
-            if type(value) is not float and (isinstance(value, bool) or not isinstance(value, (int, float))):
-                return f"input {name} must be a number, got {value!r}"
-        error = self._input_error()
-        if error:
-            return error
+        g, p, eta = _input_values(self)
+        if not math.isfinite(g):  # checked here: the law sees |g| and would report |g|
+            return f"input shear_rate must be finite, got {g!r} 1/s"
         params = self._parameters()
         if params is None:
             return self._params_error
-        g, p, eta = float(self.shear_rate), float(self.pressure), float(self.fluid_viscosity)
-        rate = abs(g)
-        state, cell = self._law.model.evaluate_point_with_regime(params, rate, p, eta)
+        try:  # the law validates pressure and fluid_viscosity and names the bad one
+            state, cell = self._law.model.evaluate_point_with_regime(params, abs(g), p, eta)
+        except ValueError as exc:
+            return f"input {exc}"
         values = [float(v) for v in _real_outputs_of(state)]
         if g < 0.0:
             values[_STRESS] = -values[_STRESS]
