@@ -20,11 +20,13 @@ def plot_profiles(
     ``reference`` optionally adds a closed form (dashed) to the panels of the same name.
     """
     plt = pyplot()
+    order = np.argsort(x, kind="stable")  # quadrature points are not ordered across elements
+    x = np.asarray(x)[order]
     fig, axes = plt.subplots(1, len(series), figsize=(3.2 * len(series), 3.4), sharey=True)
     for ax, (name, values) in zip(np.atleast_1d(axes), series.items(), strict=True):
-        ax.plot(values, x, label="solver")
+        ax.plot(np.asarray(values)[order], x, label="solver")
         if reference and name in reference:
-            ax.plot(reference[name], x, "k--", lw=1, label="closed form")
+            ax.plot(np.asarray(reference[name])[order], x, "k--", lw=1, label="closed form")
             ax.legend(fontsize=7)
         ax.set_xlabel(name)
     np.atleast_1d(axes)[0].set_ylabel(xlabel)

@@ -87,7 +87,10 @@ def run(
         f"For the column the driving ratio rho_b g W/P_w plays the role of tan(zeta): measured "
         f"{cwin.delta_S:.4f} and {cwin.delta_D:.4f} against mu1 = {params.mu1:.4f} and mu2 = "
         f"{params.mu2:.4f}." + creep_text,
-        [("fig_incline_profile.png", "steady incline profile against the Bagnold solution"),
+        [("fig_incline_profile.png", "steady incline profile against the Bagnold solution; I and mu "
+          "at the quadrature points are uniform (I_zeta, tan zeta) except in the last, thinnest "
+          "elements at the free surface, where P -> 0 and the shear rate ~ sqrt(h - z) is not "
+          "polynomial"),
          ("fig_window_incline.png", "window diagram of the inclined plane"),
          ("fig_window_column.png", "window diagram of the vertical column")],
     )
