@@ -27,6 +27,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+from constitutive import __version__
 from constitutive.params import LawParameters, resolve
 from fmu_build import slave
 
@@ -246,6 +247,7 @@ def model_description_xml(xml: bytes, params: LawParameters) -> bytes:
     cosim = root.find("CoSimulation")
     if cosim is None or cosim.get("modelIdentifier") != MODEL_NAME:
         raise ValueError("not a GranularRheology co-simulation model description")
+    root.set("version", __version__)  # the distribution's version, its one place
     cosim.set("canGetAndSetFMUstate", "true")
     cosim.set("canSerializeFMUstate", "true")
     variables = root.find("ModelVariables")

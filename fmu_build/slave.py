@@ -240,7 +240,6 @@ class GranularRheology(Fmi2Slave):
         "SI units"
     )
     license = "BSD-3-Clause"
-    version = "0.1.0"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=0.01)
 
     def __init__(self, **kwargs: Any) -> None:

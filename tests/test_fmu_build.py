@@ -138,3 +138,13 @@ def test_cli_builds_and_validates_with_a_parameter_file(tmp_path: Path, capsys) 
 def test_cli_reports_an_unreadable_parameter_file(tmp_path: Path, capsys) -> None:
     assert main(["fmu", "build", "--params", str(tmp_path / "missing.json"), "--out", str(tmp_path)]) == 2
     assert "missing.json" in capsys.readouterr().err
+
+
+def test_model_description_carries_the_distribution_version(tmp_path) -> None:
+    from fmpy import read_model_description
+
+    import constitutive
+    from fmu_build import build_fmu
+
+    md = read_model_description(str(build_fmu(None, tmp_path)))
+    assert md.version == constitutive.__version__
