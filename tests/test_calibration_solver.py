@@ -115,3 +115,21 @@ def test_suspension_calibration_fits_mu_J_Wi_within_five_percent():
         assert s.law.residual_rms < 0.05, (s.phi, s.law.residual_rms)
         assert np.all(np.diff(s.J) > 0)
     assert fc.law_parameters().law == "suspension"
+
+
+def test_si_gamma_comes_from_the_bagnold_temperature(forward):
+    # T = P/(n P_B) with n = 6 phi/(pi d^3): the SI shear rate Pe_B * omega_c of a Bagnold state
+    # must give back the solver's I_B through the dimensional I = gdot d sqrt(rho_p/P)
+    from constitutive.calibration.forward import collision_frequency_si
+    from constitutive.numbers import inertial_number
+
+    P = 250.0
+    for s in forward.states:
+        omega = collision_frequency_si(s.phi, P, s.P_B, GLASS_BEADS)
+        gdot = s.Pe_B * omega
+        I = inertial_number(gdot, P, GLASS_BEADS.grain_diameter, GLASS_BEADS.grain_density)
+        assert I == pytest.approx(s.I_B, rel=1e-10)
+    liquid = next(s for s in forward.states if not s.glass)
+    assert forward.gamma_si(GLASS_BEADS, P, liquid.phi) == pytest.approx(
+        liquid.Gamma * collision_frequency_si(liquid.phi, P, liquid.P_B, GLASS_BEADS), rel=1e-12
+    )

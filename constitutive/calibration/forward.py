@@ -43,7 +43,11 @@ from constitutive.calibration.data import CalibrationData
 from constitutive.calibration.fit import FitResult, fit_law
 from constitutive.mct import ITTModel, bagnold_state, glass_transition_packing_fraction
 from constitutive.mct import structural_relaxation_rate as _gamma_rate
-from constitutive.numbers import contact_value, inertial_number_from_peclet, viscous_number_from_peclet
+from constitutive.numbers import (
+    collision_frequency,
+    inertial_number_from_peclet,
+    viscous_number_from_peclet,
+)
 from constitutive.params import GLASS_BEADS, LawParameters
 from constitutive.sweep import sweep_map
 
@@ -235,8 +239,11 @@ class ForwardCalibration:
             )
         g_red = math.exp(float(np.interp(phi, phis, lg)))
         p_red = math.exp(float(np.interp(phi, phis, lp)))
-        return g_red * omega_c_si(phi, pressure / p_red, grains.grain_diameter, grains.grain_density,
-                                  self.settings.model.get("chi", "pade45"))
+        return g_red * collision_frequency_si(phi, pressure, p_red, grains, self._chi)
+
+    @property
+    def _chi(self) -> str:
+        return str(self.settings.model.get("chi", "pade45"))
 
     def provenance(self, base: LawParameters | None = None, pressure: float = 100.0) -> dict[str, Any]:
         """JSON-ready record of how the parameters were made, with errors and Gamma(phi)."""
@@ -245,16 +252,15 @@ class ForwardCalibration:
         for s in self.states:
             row = {"phi": s.phi, "Gamma_reduced": s.Gamma}
             row["Gamma_SI_per_s"] = (
-                0.0 if s.glass else s.Gamma * omega_c_si(
-                    s.phi, pressure / s.P_B, base.grain_diameter, base.grain_density,
-                    self.settings.model.get("chi", "pade45"))
+                0.0 if s.glass else s.Gamma * collision_frequency_si(s.phi, pressure, s.P_B, base, self._chi)
             )
             table.append(row)
         fit = self.reference.law
         return json_safe({
             "kind": "forward calibration against the schematic MCT solver",
             "fitted": [
-                f"mu1, mu2, I0: eqmu3 fitted to the solver's flow curve at phi_ref={fit_phi(self)}",
+                "mu1, mu2, I0: eqmu3 fitted to the solver's flow curve at "
+                f"phi_ref={self.settings.reference_phi()}",
                 "M: geometric mean of eqmu3 fits of the liquid states (phi < phi_g)",
             ],
             "predicted": ["Gamma(phi): the quiescent correlator's final decay rate"],
@@ -285,21 +291,19 @@ def json_safe(obj: Any) -> Any:
     return obj
 
 
-def fit_phi(fc: ForwardCalibration) -> float:
-    """The reference packing fraction of a forward calibration."""
-    return fc.settings.reference_phi()
+def collision_frequency_si(
+    phi: float, pressure: float, reduced_pressure: float, grains: LawParameters, chi: str = "pade45"
+) -> float:
+    """Enskog ``omega_c`` [1/s] of real grains at ``pressure`` [Pa] and reduced pressure ``P/(nT)``.
 
-
-def omega_c_si(phi: float, temperature: float, d: float, rho_p: float, chi: str = "pade45") -> float:
-    """Enskog collision frequency [1/s] of grains of diameter ``d``, density ``rho_p`` at ``T`` [J]."""
-    mass = rho_p * math.pi * d**3 / 6.0
-    return 24.0 * phi * float(contact_value(phi, chi)) * math.sqrt(temperature / (math.pi * mass)) / d
-
-
-def temperature_si(phi: float, pressure: float, reduced_pressure: float, d: float) -> float:
-    """``T = P/(n * P/(nT))`` [J] with ``n = 6 phi/(pi d^3)``."""
+    The temperature is ``T = P/(n P/(nT))`` [J] with ``n = 6 phi/(pi d^3)``; the frequency is
+    :func:`constitutive.numbers.collision_frequency` at that temperature.
+    """
+    d = grains.grain_diameter
     n = 6.0 * phi / (math.pi * d**3)
-    return pressure / (n * reduced_pressure)
+    temperature = pressure / (n * reduced_pressure)
+    mass = grains.grain_density * math.pi * d**3 / 6.0
+    return float(collision_frequency(phi, temperature, mass, d, chi))
 
 
 # -- eqmu2 on a flow curve --------------------------------------------------------------------
