@@ -87,6 +87,11 @@ class ForwardSettings:
         ITTModel(**self.model)  # validates the model keywords
 
     @property
+    def chi(self) -> str:
+        """The contact-value model of the solver (ITTModel's ``chi``)."""
+        return ITTModel(**self.model).chi
+
+    @property
     def kind(self) -> str:
         """``"I"`` (dry, eqmu3) or ``"J"`` (suspension, eqReferee)."""
         return "J" if self.solvent_damping > 0.0 else "I"
@@ -239,22 +244,17 @@ class ForwardCalibration:
             )
         g_red = math.exp(float(np.interp(phi, phis, lg)))
         p_red = math.exp(float(np.interp(phi, phis, lp)))
-        return g_red * collision_frequency_si(phi, pressure, p_red, grains, self._chi)
+        return g_red * collision_frequency_si(phi, pressure, p_red, grains, self.settings.chi)
 
-    @property
-    def _chi(self) -> str:
-        return str(self.settings.model.get("chi", "pade45"))
 
     def provenance(self, base: LawParameters | None = None, pressure: float = 100.0) -> dict[str, Any]:
         """JSON-ready record of how the parameters were made, with errors and Gamma(phi)."""
         base = base or GLASS_BEADS
         table = []
+        chi = self.settings.chi
         for s in self.states:
-            row = {"phi": s.phi, "Gamma_reduced": s.Gamma}
-            row["Gamma_SI_per_s"] = (
-                0.0 if s.glass else s.Gamma * collision_frequency_si(s.phi, pressure, s.P_B, base, self._chi)
-            )
-            table.append(row)
+            omega = 0.0 if s.glass else collision_frequency_si(s.phi, pressure, s.P_B, base, chi)
+            table.append({"phi": s.phi, "Gamma_reduced": s.Gamma, "Gamma_SI_per_s": s.Gamma * omega})
         fit = self.reference.law
         return json_safe({
             "kind": "forward calibration against the schematic MCT solver",
@@ -413,7 +413,7 @@ def forward_calibration(
     flat = sweep_map(_point_task, tasks, executor, label="flow curves", quiet=quiet)
     states = []
     k = 0
-    chi = settings.model.get("chi", "pade45")
+    chi = settings.chi
     for phi, gamma, pe_b, mu_b, i_b, p_b in points:
         pe = grids[phi]
         sig = np.array([r[0] for r in flat[k : k + pe.size]])
