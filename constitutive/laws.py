@@ -17,43 +17,34 @@ from constitutive import _checks as chk
 Float = float | np.ndarray
 
 
-def _coupling(x: np.ndarray, x0: float | np.ndarray) -> np.ndarray:
-    """``1/(1 + x0/x)`` with its limits: 0 at ``x = 0``, 1 at ``x = inf`` (x0 > 0)."""
-    with np.errstate(divide="ignore"):
-        return 1.0 / (1.0 + x0 / x)
+def _saturation(y: Float, y0: Float) -> Float:
+    """The saturating factor ``1/(1 + y0/y)`` of eqmu2, eqmu3 and eqReferee, with its limits.
 
-
-def _relaxation(Wi: np.ndarray, M: float | np.ndarray) -> np.ndarray:
-    """``1/(1 + M/Wi)``: 1 for ``M = 0`` or ``Wi = inf``, 0 at ``Wi = 0`` when ``M > 0``."""
-    M = np.asarray(M, dtype=float)
-    if M.ndim == 0:
-        if M == 0.0:
-            return np.ones_like(Wi)
-        with np.errstate(divide="ignore"):
-            return 1.0 / (1.0 + M / Wi)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(M == 0.0, 1.0, 1.0 / (1.0 + M / Wi))
-
-
-def mu_point(x: float, Wi: float, mu1: float, mu2: float, x0: float, M: float) -> float:
-    """eqmu3 (x = I) or eqReferee (x = J) for one state of validated floats, without numpy.
-
-    The per-step path of the FMU and of :func:`constitutive.model.evaluate_point`; the same
-    arithmetic as :func:`mu_I_Wi`, with the same limits (x = 0, x = inf, Wi = 0, Wi = inf).
+    1 where ``y0 = 0`` (no such term: ``M = 0``) or ``y = inf``; 0 at ``y = 0`` when ``y0 > 0``.
+    ``y, y0 >= 0`` are validated by the caller. Python floats take a numpy-free path (the FMU's
+    per-step path); anything else is computed with numpy, elementwise.
     """
-    if M == 0.0 or Wi == math.inf:
-        relax = 1.0
-    elif Wi == 0.0:
-        relax = 0.0
-    else:
-        relax = 1.0 / (1.0 + M / Wi)
-    if x == 0.0:
-        coupling = 0.0
-    elif x == math.inf:
-        coupling = 1.0
-    else:
-        coupling = 1.0 / (1.0 + x0 / x)
-    return mu1 * relax + (mu2 - mu1) * coupling
+    if type(y) is float:  # one state: no numpy (y0 is a float too)
+        try:
+            return 1.0 / (1.0 + y0 / y) if y0 else 1.0
+        except ZeroDivisionError:  # y = 0 < y0
+            return 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = 1.0 / (1.0 + y0 / y)  # y = 0 -> y0/y = inf -> 0; y = inf -> 1
+    if np.ndim(y0) == 0:
+        return np.ones_like(s) if y0 == 0.0 else s
+    return np.where(y0 == 0.0, 1.0, s)
+
+
+def mu_point(x: Float, Wi: Float, mu1: Float, mu2: Float, x0: Float, M: Float) -> Float:
+    """eqmu3 (x = I) or eqReferee (x = J): ``mu1/(1 + M/Wi) + (mu2 - mu1)/(1 + x0/x)``.
+
+    The one place of the formula. For one state of validated Python floats it runs without numpy:
+    the per-step path of the FMU and of :func:`constitutive.model.evaluate_point`. The public
+    array laws (:func:`mu_I_Wi`, :func:`mu_J_Wi`, :func:`mu_I`) validate their inputs and call it
+    with numpy arrays. Limits: x = 0 (no short-time term), x = inf, Wi = 0, Wi = inf, M = 0.
+    """
+    return mu1 * _saturation(Wi, M) + (mu2 - mu1) * _saturation(x, x0)
 
 
 def _check_frictions(mu1: ArrayLike, mu2: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
@@ -67,6 +58,19 @@ def _check_frictions(mu1: ArrayLike, mu2: ArrayLike) -> tuple[np.ndarray, np.nda
     return m1, m2
 
 
+def _mu_checked(
+    xname: str, x: ArrayLike, Wi: ArrayLike, mu1: ArrayLike, mu2: ArrayLike, x0name: str,
+    x0: ArrayLike, M: ArrayLike,
+) -> Float:
+    """:func:`mu_point` of validated arrays; errors name ``xname`` (I or J), ``x0name``."""
+    xx = chk.nonnegative(xname, x)
+    wi = chk.nonnegative("Wi", Wi)
+    m1, m2 = _check_frictions(mu1, mu2)
+    scale = chk.positive(x0name, x0)
+    mm = chk.nonnegative_finite("M", M)
+    return chk.scalar_or_array(np.asarray(mu_point(xx, wi, m1, m2, scale, mm)))
+
+
 def mu_I(I: ArrayLike, mu1: float, mu2: float, I0: float) -> Float:
     """The mu(I) law of Jop, Forterre & Pouliquen (Nature 441, 727, 2006), eqmui.
 
@@ -75,7 +79,7 @@ def mu_I(I: ArrayLike, mu1: float, mu2: float, I0: float) -> Float:
     ii = chk.nonnegative("I", I)
     m1, m2 = _check_frictions(mu1, mu2)
     i0 = chk.positive("I0", I0)
-    return chk.scalar_or_array(m1 + (m2 - m1) * _coupling(ii, i0))
+    return chk.scalar_or_array(np.asarray(mu_point(ii, math.inf, m1, m2, i0, 0.0)))
 
 
 def mu_I_Wi(I: ArrayLike, Wi: ArrayLike, mu1: float, mu2: float, I0: float, M: float) -> Float:
@@ -84,12 +88,7 @@ def mu_I_Wi(I: ArrayLike, Wi: ArrayLike, mu1: float, mu2: float, I0: float, M: f
     ``mu(I, Wi) = mu1/(1 + M/Wi) + (mu2 - mu1)/(1 + I0/I)``. ``Wi = inf`` (Gamma = 0) reduces it
     exactly to :func:`mu_I`; at ``Wi -> 0`` the yield term vanishes (Newtonian regime, mu -> 0 with I).
     """
-    ii = chk.nonnegative("I", I)
-    wi = chk.nonnegative("Wi", Wi)
-    m1, m2 = _check_frictions(mu1, mu2)
-    i0 = chk.positive("I0", I0)
-    mm = chk.nonnegative_finite("M", M)
-    return chk.scalar_or_array(m1 * _relaxation(wi, mm) + (m2 - m1) * _coupling(ii, i0))
+    return _mu_checked("I", I, Wi, mu1, mu2, "I0", I0, M)
 
 
 def mu_J_Wi(J: ArrayLike, Wi: ArrayLike, mu1: float, mu2: float, J0: float, M: float) -> Float:
@@ -98,12 +97,7 @@ def mu_J_Wi(J: ArrayLike, Wi: ArrayLike, mu1: float, mu2: float, J0: float, M: f
     ``mu(J, Wi) = mu1/(1 + M/Wi) + (mu2 - mu1)/(1 + J0/J)``; ``Wi = inf`` gives the collisional
     part of the Boyer-Guazzelli-Pouliquen law, eqmuGran.
     """
-    jj = chk.nonnegative("J", J)
-    wi = chk.nonnegative("Wi", Wi)
-    m1, m2 = _check_frictions(mu1, mu2)
-    j0 = chk.positive("J0", J0)
-    mm = chk.nonnegative_finite("M", M)
-    return chk.scalar_or_array(m1 * _relaxation(wi, mm) + (m2 - m1) * _coupling(jj, j0))
+    return _mu_checked("J", J, Wi, mu1, mu2, "J0", J0, M)
 
 
 def mu_two_term(
@@ -121,7 +115,7 @@ def mu_two_term(
     a2 = chk.positive("M2a", M2a)
     b1 = chk.nonnegative("M1b", M1b)
     b2 = chk.nonnegative("M2b", M2b)
-    return chk.scalar_or_array(a1 * _coupling(pe, a2) + b1 * _relaxation(wi, b2))
+    return chk.scalar_or_array(a1 * _saturation(pe, a2) + b1 * _saturation(wi, b2))
 
 
 def mu_J_boyer(J: ArrayLike, mu1: float, mu2: float, J0: float, phi_m: float) -> Float:
@@ -134,7 +128,8 @@ def mu_J_boyer(J: ArrayLike, mu1: float, mu2: float, J0: float, phi_m: float) ->
     m1, m2 = _check_frictions(mu1, mu2)
     j0 = chk.positive("J0", J0)
     pm = chk.packing_fraction("phi_m", phi_m)
-    return chk.scalar_or_array(m1 + (m2 - m1) * _coupling(jj, j0) + jj + 2.5 * pm * np.sqrt(jj))
+    collisional = mu_point(jj, math.inf, m1, m2, j0, 0.0)  # eqmuGran
+    return chk.scalar_or_array(np.asarray(collisional + jj + 2.5 * pm * np.sqrt(jj)))
 
 
 def phi_J_boyer(J: ArrayLike, phi_m: float) -> Float:
@@ -219,7 +214,7 @@ def mu_savage_hutter(shear_rate: ArrayLike, mu1: float, mu2: float, alpha: float
     m1, m2 = _check_frictions(mu1, mu2)
     a = chk.positive("alpha", alpha)
     x = a * g * g
-    return chk.scalar_or_array(m1 / (1.0 + x) + m2 * _coupling(x, 1.0))
+    return chk.scalar_or_array(m1 / (1.0 + x) + m2 * _saturation(x, 1.0))
 
 
 def mu_savage_hutter_ratio(

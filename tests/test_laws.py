@@ -118,3 +118,35 @@ def test_bad_input_is_a_value_error_naming_the_parameter(kwargs, name):
     args = {"I": 0.1, "Wi": 1.0, "mu1": MU1, "mu2": MU2, "I0": I0, "M": 0.3} | kwargs
     with pytest.raises(ValueError, match=name):
         laws.mu_I_Wi(**args)
+
+
+LIMITS = [0.0, 1e-300, 1e-9, 0.279, 3.0, 1e12, 1e300, math.inf]
+
+
+@pytest.mark.parametrize("M", [0.0, 1e-200, 0.5, 7.0])
+def test_mu_point_is_mu_I_Wi_bit_for_bit_including_the_limits(M):
+    # one formula for floats and arrays: the scalar path and the numpy path agree exactly
+    x, wi = np.meshgrid(LIMITS, LIMITS, indexing="ij")
+    arr = laws.mu_I_Wi(x, wi, MU1, MU2, I0, M)
+    for (i, w), value in np.ndenumerate(arr):
+        point = laws.mu_point(LIMITS[i], LIMITS[w], MU1, MU2, I0, M)
+        assert type(point) is float
+        assert point == value, (LIMITS[i], LIMITS[w], M)
+    assert not np.any(np.isnan(arr))
+
+
+def test_closed_form_limits_of_eqmu3_at_rest_and_at_infinity():
+    # eqmu3: x = 0, Wi = 0 -> 0 (M > 0) or mu1 (M = 0); x = Wi = inf -> mu2
+    for f in (laws.mu_point, laws.mu_I_Wi):
+        assert f(0.0, 0.0, MU1, MU2, I0, 1e-200) == 0.0
+        assert f(0.0, 0.0, MU1, MU2, I0, 0.0) == MU1
+        assert f(0.0, math.inf, MU1, MU2, I0, 0.5) == MU1
+        assert f(math.inf, math.inf, MU1, MU2, I0, 0.5) == MU2
+        assert f(math.inf, 0.0, MU1, MU2, I0, 0.5) == MU2 - MU1
+
+
+def test_eqreferee_errors_name_J_and_J0():
+    with pytest.raises(ValueError, match="J must"):
+        laws.mu_J_Wi(-1.0, 1.0, 0.32, 0.7, 0.005, 0.0)
+    with pytest.raises(ValueError, match="J0 must"):
+        laws.mu_J_Wi(1.0, 1.0, 0.32, 0.7, 0.0, 0.0)
