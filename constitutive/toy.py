@@ -202,7 +202,10 @@ def yield_stress(sigma_y: float) -> float:
 
 
 def dissipation_rate(eps: ArrayLike) -> Float:
-    """Dimensionless dissipation rate ``Gamma_d = (1 - eps^2)/3`` (after eqPowBal)."""
+    """Dimensionless dissipation rate ``Gamma_d = (1 - eps^2)/3`` (after eqPowBal; Kranz et al. 2020).
+
+    The one definition: the MCT power balance (:mod:`constitutive.mct.itt`) uses it too.
+    """
     e = chk.restitution("eps", eps)
     return chk.scalar_or_array((1.0 - e * e) / 3.0)
 

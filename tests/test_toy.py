@@ -163,3 +163,13 @@ def test_exact_K1_keeps_its_1_over_4u2_asymptote_at_tiny_Wi():
     # and the two branches join smoothly at the switch
     x = np.array([29.999, 30.001])
     np.testing.assert_allclose(np.diff(toy._one_minus_sqrtpi_x_erfcx(x)), -0.002 / 30**3, rtol=0.05)
+
+
+def test_one_dissipation_rate_for_the_toy_and_the_mct_power_balance():
+    # Gamma_d = (1 - eps^2)/3 (after eqPowBal) is defined once; the MCT power balance uses it
+    from constitutive import mct
+    from constitutive.mct import itt
+
+    assert mct.dissipation_rate is toy.dissipation_rate
+    assert itt.power_balance_residual(0.0, 1.0, 0.6) == -toy.dissipation_rate(0.6)
+    assert type(toy.dissipation_rate(0.6)) is float

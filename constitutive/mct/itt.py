@@ -36,6 +36,7 @@ from constitutive.mct.correlator import solve_correlator
 from constitutive.mct.granular import DEFAULT_STRUCTURE_FACTOR, GranularMapping
 from constitutive.mct.solution import CorrelatorSolution
 from constitutive.numbers import contact_value, inertial_number_from_peclet
+from constitutive.toy import dissipation_rate
 
 #: A sheared correlator must have decayed below this by t_max for the ITT integrals to converge.
 DECAY_LEVEL = 1e-4
@@ -46,12 +47,6 @@ def enskog_pressure(phi: float, eps: float, chi: str = "pade45") -> float:
     p = float(chk.packing_fraction("phi", phi))
     e = float(chk.restitution("eps", eps))
     return 1.0 + 2.0 * (1.0 + e) * p * float(contact_value(p, chi))
-
-
-def dissipation_rate(eps: float) -> float:
-    """``Gamma_d = (1 - eps^2)/3`` (eqPowBal; Kranz et al. 2020)."""
-    e = float(chk.restitution("eps", eps))
-    return (1.0 - e * e) / 3.0
 
 
 def power_balance_residual(sigma: float, Pe: float, eps: float, driving: float = 0.0) -> float:
