@@ -145,12 +145,15 @@ def zero_rate_viscosity(
 
     For Gamma > 0 and M > 0: ``mu ~ mu1 gdot/(M Gamma) + (mu2 - mu1) gdot t_s/x0`` (eqmu3 at small
     Wi and I), so ``eta_0 = P (mu1/(M Gamma) + (mu2 - mu1) t_s/x0)``; 0 at zero pressure.
+    ``mu1/(M Gamma)`` is divided in two steps, so that a product ``M Gamma`` below the float range
+    (``M = Gamma = 1e-200``) gives its true value or, beyond the float range, ``inf``: the limit
+    ``M Gamma -> 0``, where the law regains its yield stress.
     """
     p = chk.nonnegative("pressure", pressure)
     if params.has_yield_stress:
         return chk.scalar_or_array(np.where(p > 0.0, math.inf, 0.0))
     ts = short_time(params, p, fluid_viscosity)
-    structural = params.mu1 / (params.M * params.Gamma) if params.mu1 > 0.0 else 0.0
+    structural = params.mu1 / params.M / params.Gamma if params.mu1 > 0.0 else 0.0
     with np.errstate(invalid="ignore"):
         out = np.where(p > 0.0, p * (structural + (params.mu2 - params.mu1) * ts / params.x0), 0.0)
     return chk.scalar_or_array(out)

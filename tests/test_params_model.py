@@ -192,3 +192,26 @@ def test_non_finite_physical_inputs_are_errors_in_both_paths(bad):
 def test_inverting_the_law_at_zero_pressure_is_an_error():
     with pytest.raises(ValueError, match="pressure"):
         model.shear_rate_for_friction(GLASS_BEADS.replace(Gamma=1.0, M=0.3), 0.3, 0.0)
+
+
+@pytest.mark.parametrize("small", [1e-100, 1e-160, 1e-200])
+def test_at_rest_with_vanishing_M_Gamma_is_the_closed_form_limit(small):
+    # issue 14 item 9: M = Gamma = 1e-200 made M*Gamma underflow (ZeroDivisionError at rest).
+    # At gdot = 0: mu = mu(0, 0) = 0 and eta_0 = P (mu1/(M Gamma) + (mu2 - mu1) t_ff/I0)
+    # (eqmu3 at small I and Wi), which overflows to inf once mu1/(M Gamma) exceeds the float
+    # range -- the M Gamma -> 0 limit, where the law has a yield stress and eta_0 = inf.
+    params = GLASS_BEADS.replace(M=small, Gamma=small)
+    P = 100.0
+    t_ff = params.grain_diameter * math.sqrt(params.grain_density / P)
+    expected = P * (params.mu1 / small / small + (params.mu2 - params.mu1) * t_ff / params.I0)
+    for f in (model.evaluate, model.evaluate_point):
+        state = f(params, 0.0, P)
+        assert state.mu == 0.0 and state.shear_stress == 0.0 and state.weissenberg_number == 0.0
+        assert float(state.effective_viscosity) == pytest.approx(expected, rel=1e-14)
+    assert (expected == math.inf) is (small < 1e-155)
+    assert model.regime(params, 0.0, P) is Regime.AT_REST
+    # continuity with the law just off rest: the stress is mu1 P gdot/(M Gamma) + ...
+    g = 1e-300
+    assert model.evaluate_point(params, g, P).shear_stress == pytest.approx(
+        float(model.evaluate(params, g, P).shear_stress), rel=1e-15
+    )
