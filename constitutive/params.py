@@ -9,15 +9,32 @@ build and the flow solvers all read it. Its layout::
 
 A bare ``{"law": ..., "mu1": ...}`` object is accepted too. Unknown or missing keys and values of
 the wrong type are errors that name the file and the key.
+
+Files are strict JSON (RFC 8259), read as UTF-8 (a byte-order mark is allowed): the tokens
+``NaN``, ``Infinity`` and ``-Infinity`` are refused when read and never written. The parameters
+are always finite (``phi_m`` may be ``null``: unknown). In the provenance, a number that is not
+finite is written as :func:`json_safe` gives it -- the representation of the command line's
+``--json`` output too:
+
+- ``nan`` (no value: not determined, not applicable) -> ``null``, read back as ``None``;
+- ``+inf`` / ``-inf`` (a meaningful infinity, such as ``Wi = inf`` at ``Gamma = 0``) -> the
+  strings ``"inf"`` / ``"-inf"``.
+
+A provenance read back is exactly what :func:`json_safe` made of it (it is idempotent).
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
+import numbers
+import os
+import secrets
+from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
+from pathlib import Path, PurePath
 from typing import Any
 
 FORMAT = "granular-rheology/law-parameters"
@@ -51,18 +68,16 @@ class LawParameters:
     source: str = ""
 
     def __post_init__(self) -> None:
-        if self.law not in LAWS:
+        if not isinstance(self.law, str) or self.law not in LAWS:
             raise ValueError(f"law must be one of {LAWS}, got {self.law!r}")
+        for key in ("name", "source"):
+            if not isinstance(getattr(self, key), str):
+                raise ValueError(f"{key} must be a string, got {getattr(self, key)!r}")
         for key in (
             "mu1", "mu2", "I0", "J0", "M", "Gamma", "grain_diameter", "grain_density",
             "packing_fraction", "fluid_density", "fluid_viscosity",
         ):
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"{key} must be a number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"{key} must be finite, got {value!r}")
-            object.__setattr__(self, key, float(value))
+            object.__setattr__(self, key, _real(key, getattr(self, key)))
         for key in ("mu1", "M", "Gamma", "fluid_density", "fluid_viscosity"):
             if getattr(self, key) < 0.0:
                 raise ValueError(f"{key} must be >= 0, got {getattr(self, key)!r}")
@@ -78,12 +93,10 @@ class LawParameters:
                 f"fluid_density must be below grain_density, got {self.fluid_density!r} "
                 f">= {self.grain_density!r} (the grains would not settle)"
             )
-        if self.phi_m is not None and (
-            isinstance(self.phi_m, bool) or not isinstance(self.phi_m, (int, float))
-        ):
-            raise ValueError(f"phi_m must be a number or null, got {self.phi_m!r}")
-        if self.phi_m is not None and not 0.0 < float(self.phi_m) < 0.64:
-            raise ValueError(f"phi_m must lie in (0, 0.64), got {self.phi_m!r}")
+        if self.phi_m is not None:
+            object.__setattr__(self, "phi_m", _real("phi_m", self.phi_m, "a number or null"))
+            if not 0.0 < self.phi_m < 0.64:
+                raise ValueError(f"phi_m must lie in (0, 0.64), got {self.phi_m!r}")
 
     # -- derived quantities ----------------------------------------------------------------
     @property
@@ -123,14 +136,24 @@ class LawParameters:
             "parameters": self.to_dict(),
         }
         if provenance:
-            doc["provenance"] = provenance
+            try:
+                doc["provenance"] = json_safe(provenance)
+            except TypeError as exc:
+                raise ValueError(f"provenance: {exc}") from None
         return json.dumps(doc, indent=indent, sort_keys=False, allow_nan=False)
 
     def save(self, path: str | Path, provenance: dict[str, Any] | None = None) -> Path:
-        """Write the parameter file (the text is built before the file is opened)."""
-        text = self.to_json(provenance)
+        """Write the parameter file atomically (a temporary file in the same folder, renamed).
+
+        The text is built first (the provenance through :func:`json_safe`): a provenance that
+        JSON cannot hold raises ``ValueError`` naming the file, and nothing is written.
+        """
         p = Path(path)
-        p.write_text(text + "\n", encoding="utf-8")
+        try:
+            text = self.to_json(provenance)
+        except ValueError as exc:
+            raise ValueError(f"{p}: {exc}") from None
+        write_text_atomic(p, text + "\n")
         return p
 
     @classmethod
@@ -158,10 +181,7 @@ class LawParameters:
     @classmethod
     def from_json(cls, text: str, where: str = "<string>") -> LawParameters:
         """Parse a parameter-file text (full layout or bare parameters object)."""
-        try:
-            doc = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{where}: not valid JSON ({exc})") from None
+        doc = _strict_json(text, where)
         if isinstance(doc, dict) and "format" in doc:
             if doc["format"] != FORMAT:
                 raise ValueError(f"{where}: format must be {FORMAT!r}, got {doc['format']!r}")
@@ -178,18 +198,101 @@ class LawParameters:
     @classmethod
     def load(cls, path: str | Path) -> LawParameters:
         """Read a parameter file."""
-        p = Path(path)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise ValueError(f"cannot read parameter file {str(p)!r}: {exc.strerror}") from None
-        return cls.from_json(text, where=str(p))
+        return cls.from_json(_read_text(path), where=str(path))
 
 
 def read_provenance(path: str | Path) -> dict[str, Any]:
-    """The ``"provenance"`` object of a parameter file ({} when absent)."""
-    doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    return dict(doc.get("provenance", {})) if isinstance(doc, dict) else {}
+    """The ``"provenance"`` object of a parameter file ({} when absent); ``null`` reads as None."""
+    doc = _strict_json(_read_text(path), str(path))
+    prov = doc.get("provenance", {}) if isinstance(doc, dict) else {}
+    if not isinstance(prov, dict):
+        raise ValueError(f"{path}: provenance must be a JSON object, got {type(prov).__name__}")
+    return dict(prov)
+
+
+def json_safe(obj: Any) -> Any:
+    """``obj`` in the files' representation (module docstring): strict JSON, nothing lost.
+
+    ``nan`` -> None, ``+inf``/``-inf`` -> ``"inf"``/``"-inf"``, at any depth of dicts, lists and
+    tuples; numpy scalars and arrays -> Python numbers and lists, paths -> strings. Anything else
+    JSON cannot hold is a ``TypeError``.
+    """
+    if obj is None or isinstance(obj, (bool, str)):
+        return obj
+    if isinstance(obj, numbers.Integral):
+        return int(obj)
+    if isinstance(obj, numbers.Real):
+        value = float(obj)
+        if math.isnan(value):
+            return None
+        return value if math.isfinite(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(obj, Mapping):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, PurePath):
+        return str(obj)
+    if hasattr(obj, "tolist"):  # numpy arrays and scalars (bool_ included), without importing numpy
+        return json_safe(obj.tolist())
+    raise TypeError(f"cannot write {type(obj).__name__} as JSON: {obj!r}")
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` through a temporary file in the same folder and a rename.
+
+    A reader sees the old file or the new one, never a part; on failure nothing is left behind.
+    """
+    p = Path(path)
+    tmp = p.with_name(f".{p.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp")
+    try:
+        with open(tmp, "x", encoding="utf-8", newline="\n") as fh:  # the umask's permissions
+            fh.write(text)
+        os.replace(tmp, p)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return p
+
+
+def _real(key: str, value: Any, kind: str = "a number") -> float:
+    """``value`` as a finite float: any real number type (int, float, numpy scalars, ...), not bool."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{key} must be {kind}, got {value!r}")
+    try:
+        out = float(value)
+    except (OverflowError, ValueError, TypeError):
+        raise ValueError(f"{key} must be finite, got {value!r}") from None
+    if not math.isfinite(out):
+        raise ValueError(f"{key} must be finite, got {value!r}")
+    return out
+
+
+def _read_text(path: str | Path) -> str:
+    """A parameter file's text; a missing, unreadable or non-UTF-8 file is an error naming it."""
+    p = Path(path)
+    try:
+        return p.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ValueError(
+            f"{p}: not a UTF-8 text file (byte {exc.start}: {exc.object[exc.start:exc.start + 1]!r})"
+        ) from None
+    except OSError as exc:
+        raise ValueError(f"cannot read parameter file {str(p)!r}: {exc.strerror}") from None
+
+
+def _reject_constant(token: str) -> Any:
+    raise ValueError(f"{token} is not strict JSON (write null for no value, \"inf\" for infinity)")
+
+
+def _strict_json(text: str, where: str) -> Any:
+    """Parse strict JSON; errors (NaN/Infinity tokens included) name ``where``."""
+    try:
+        return json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{where}: not valid JSON ({exc})") from None
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
 
 
 #: Glass beads in air, Jop, Forterre & Pouliquen, Nature 441, 727 (2006): mu_s = tan(20.9 deg),
@@ -254,7 +357,9 @@ __all__ = [
     "LAWS",
     "LawParameters",
     "PRESETS",
+    "json_safe",
     "preset",
     "read_provenance",
     "resolve",
+    "write_text_atomic",
 ]

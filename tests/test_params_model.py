@@ -215,3 +215,83 @@ def test_at_rest_with_vanishing_M_Gamma_is_the_closed_form_limit(small):
     assert model.evaluate_point(params, g, P).shear_stress == pytest.approx(
         float(model.evaluate(params, g, P).shear_stress), rel=1e-15
     )
+
+
+@pytest.mark.parametrize(
+    "value", [np.float32(0.25), np.float64(0.25), np.int64(1), np.uint8(1), np.float16(0.5), 1, 0.25]
+)
+def test_any_real_number_type_is_a_parameter(value):
+    # issue 14 item 12: numpy float32/int64 were rejected; the field is stored as a Python float
+    p = GLASS_BEADS.replace(M=value, Gamma=value, phi_m=np.float32(0.5))
+    assert type(p.M) is float and p.M == float(value) and type(p.phi_m) is float
+    assert LawParameters.from_json(p.to_json()) == p
+
+
+@pytest.mark.parametrize(
+    "field,value,match",
+    [("M", True, "M must be a number"), ("Gamma", np.bool_(True), "Gamma must be a number"),
+     ("M", np.float32("inf"), "M must be finite"), ("I0", np.float64("nan"), "I0 must be finite"),
+     ("mu2", 10**400, "mu2 must be finite"), ("M", "0.3", "M must be a number"),
+     ("M", 1j, "M must be a number"), ("phi_m", True, "phi_m must be a number or null"),
+     ("name", 5, "name must be a string"), ("source", None, "source must be a string"),
+     ("law", ["dry"], "law must be one of")],
+    ids=["bool", "numpy-bool", "float32-inf", "nan", "huge-int", "string", "complex", "phi_m-bool",
+         "name-int", "source-None", "law-list"],
+)
+def test_bool_non_finite_and_non_numbers_are_rejected(field, value, match):
+    with pytest.raises(ValueError, match=match):
+        GLASS_BEADS.replace(**{field: value})
+
+
+def test_non_utf8_parameter_file_is_an_error_naming_the_file(tmp_path):
+    # issue 14 item 12: the message lacked the file name
+    f = tmp_path / "latin1.json"
+    f.write_bytes('{"law": "dry", "name": "caf\u00e9"}'.encode("latin-1"))
+    with pytest.raises(ValueError, match=r"latin1\.json: not a UTF-8 text file") as err:
+        LawParameters.load(f)
+    assert "latin1.json" in str(err.value)
+
+
+def test_utf8_bom_parameter_file_is_read(tmp_path):
+    f = tmp_path / "bom.json"
+    f.write_text(GLASS_BEADS.to_json(), encoding="utf-8-sig")
+    assert LawParameters.load(f) == GLASS_BEADS
+
+
+@pytest.mark.parametrize("token", ["NaN", "Infinity", "-Infinity"])
+def test_non_strict_json_tokens_are_refused_naming_the_file(tmp_path, token):
+    f = tmp_path / "loose.json"
+    f.write_text(json.dumps({"parameters": GLASS_BEADS.to_dict(), "format": "granular-rheology/"
+                             "law-parameters", "format_version": 1, "provenance": {"x": 1}})
+                 .replace('"x": 1', f'"x": {token}'))
+    for read in (LawParameters.load, __import__("constitutive.params").params.read_provenance):
+        with pytest.raises(ValueError, match=rf"loose\.json: {token} is not strict JSON"):
+            read(f)
+
+
+def test_provenance_with_infinite_and_missing_numbers_round_trips_as_strict_json(tmp_path):
+    # issue 14 item 4: "Out of range float values are not JSON compliant", no file named.
+    # The representation: nan -> null, +-inf -> "inf"/"-inf"; read back it is json_safe's output.
+    from constitutive.params import json_safe, read_provenance
+
+    prov = {"Wi": [1.0, math.inf], "stderr": {"M": math.nan, "I0": np.float32(0.5)},
+            "low": -math.inf, "n": np.int64(3), "ok": np.bool_(True), "t": (1, 2)}
+    f = GLASS_BEADS.save(tmp_path / "p.json", provenance=prov)
+    text = f.read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    back = read_provenance(f)
+    assert back == {"Wi": [1.0, "inf"], "stderr": {"M": None, "I0": 0.5}, "low": "-inf", "n": 3,
+                    "ok": True, "t": [1, 2]}
+    assert json_safe(back) == back
+    assert LawParameters.load(f) == GLASS_BEADS
+
+
+def test_save_is_atomic_and_a_bad_provenance_writes_nothing(tmp_path):
+    f = GLASS_BEADS.save(tmp_path / "p.json")
+    before = f.read_bytes()
+    with pytest.raises(ValueError, match=r"p\.json: provenance: cannot write object"):
+        BOYER_SUSPENSION.save(f, provenance={"bad": object()})
+    assert f.read_bytes() == before
+    BOYER_SUSPENSION.save(f)
+    assert LawParameters.load(f) == BOYER_SUSPENSION
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["p.json"]  # no temporary file left

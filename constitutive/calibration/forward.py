@@ -48,7 +48,7 @@ from constitutive.numbers import (
     inertial_number_from_peclet,
     viscous_number_from_peclet,
 )
-from constitutive.params import GLASS_BEADS, LawParameters
+from constitutive.params import GLASS_BEADS, LawParameters, json_safe
 from constitutive.sweep import sweep_map
 
 #: Default packing-fraction offsets from phi_g(eps): four liquid states and two glassy ones.
@@ -278,17 +278,6 @@ class ForwardCalibration:
             "states": [s.summary() for s in self.states],
             "settings": self.settings.to_dict(),
         })
-
-
-def json_safe(obj: Any) -> Any:
-    """``obj`` with every non-finite float replaced by None (JSON has no NaN or inf)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_safe(v) for v in obj]
-    return obj
 
 
 def collision_frequency_si(

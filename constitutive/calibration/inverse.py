@@ -23,14 +23,9 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from constitutive import _checks as chk
-from constitutive.calibration.forward import (
-    ForwardCalibration,
-    ForwardSettings,
-    forward_calibration,
-    json_safe,
-)
+from constitutive.calibration.forward import ForwardCalibration, ForwardSettings, forward_calibration
 from constitutive.mct import ITTModel
-from constitutive.params import GLASS_BEADS, LawParameters
+from constitutive.params import GLASS_BEADS, LawParameters, json_safe
 from constitutive.sweep import sweep_map
 
 #: The unknowns of the inverse problem and their default starting values.
