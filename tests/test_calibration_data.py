@@ -99,3 +99,34 @@ def test_wrong_form_for_data_is_rejected():
         fit_law(_synthetic(1), form="mu_I_Wi")
     with pytest.raises(ValueError, match="'J' column"):
         fit_law(_synthetic(1), form="mu_J")
+
+
+def test_utf8_bom_csv_from_a_spreadsheet_is_read(tmp_path):
+    # issue 14 item 8: "missing column 'I' ... found ['\ufeffI', 'mu']"
+    f = tmp_path / "excel.csv"
+    f.write_text("I,mu\r\n0.01,0.40\r\n0.1,0.50\r\n", encoding="utf-8-sig")
+    assert f.read_bytes().startswith(b"\xef\xbb\xbf")
+    d = read_csv(f)
+    assert d.kind == "I"
+    np.testing.assert_array_equal(d.x, [0.01, 0.1])
+    np.testing.assert_array_equal(d.mu, [0.40, 0.50])
+
+
+@pytest.mark.parametrize("cell", ["1_0", "0.1_5", "\u0661\u0660", "0x10", "1e", "--1", "1,5", "nan_"])
+def test_what_only_python_float_accepts_is_rejected_naming_the_cell(tmp_path, cell):
+    # issue 14 item 8: a cell 1_0 was read as 10 (float() accepts underscores, Arabic digits)
+    f = tmp_path / "odd.csv"
+    f.write_text(f'I,mu\n0.01,0.4\n"{cell}",0.5\n', encoding="utf-8")
+    with pytest.raises(ValueError, match=r"odd\.csv: row 3, column 'I': not a number") as err:
+        read_csv(f)
+    assert repr(cell) in str(err.value)
+
+
+@pytest.mark.parametrize(
+    "cell,value", [("10", 10.0), ("+1.5e-3", 1.5e-3), (".5", 0.5), ("2.", 2.0), (" 3E2 ", 300.0)]
+)
+def test_plain_decimal_numbers_are_read(tmp_path, cell, value):
+    f = tmp_path / "ok.csv"
+    f.write_text(f"I,mu,Wi\n{cell},0.4,inf\n0.2,0.5,Infinity\n")
+    d = read_csv(f)
+    assert d.x[0] == value and np.all(np.isinf(d.Wi))

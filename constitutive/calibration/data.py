@@ -6,18 +6,29 @@ Columns (a header row is required; names are case-insensitive, order free):
 - ``mu``: the measured effective friction, in (0, 2);
 - optionally ``Wi``, or ``shear_rate`` [1/s] with ``Gamma`` [1/s]: the Weissenberg number
   ``Wi = shear_rate/Gamma`` (Gamma = 0 gives Wi = inf).
+
+The file is UTF-8, with or without the byte-order mark that spreadsheet programs write. A cell is
+a plain decimal number (``0.25``, ``-1.5e-3``, ``.5``), or ``inf``/``infinity`` (a ``Wi`` of a
+state without structural relaxation): what Python's ``float`` accepts beyond that (``1_0``,
+non-ASCII digits) is an error naming the cell, never a silently different number.
 """
 
 from __future__ import annotations
 
 import csv
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 MU_RANGE = (0.0, 2.0)
+
+#: A cell's number: decimal, optional exponent, or inf/infinity/nan (nan is then refused by name).
+NUMBER = re.compile(
+    r"[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|inf|infinity|nan)", re.IGNORECASE
+)
 
 
 @dataclass(frozen=True)
@@ -37,10 +48,9 @@ class CalibrationData:
 
 
 def _cell(path: str, row: int, column: str, text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise ValueError(f"{path}: row {row}, column {column!r}: not a number: {text!r}") from None
+    if NUMBER.fullmatch(text) is None:
+        raise ValueError(f"{path}: row {row}, column {column!r}: not a number: {text!r}")
+    value = float(text)
     if math.isnan(value):
         raise ValueError(f"{path}: row {row}, column {column!r}: NaN is not a measurement")
     return value
@@ -54,7 +64,7 @@ def read_csv(path: str | Path) -> CalibrationData:
     """
     p = str(path)
     try:
-        with open(path, newline="", encoding="utf-8") as fh:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
             rows = list(csv.reader(fh))
     except OSError as exc:
         raise ValueError(f"cannot read {p!r}: {exc.strerror}") from None
