@@ -130,3 +130,86 @@ def test_plain_decimal_numbers_are_read(tmp_path, cell, value):
     f.write_text(f"I,mu,Wi\n{cell},0.4,inf\n0.2,0.5,Infinity\n")
     d = read_csv(f)
     assert d.x[0] == value and np.all(np.isinf(d.Wi))
+
+
+def _write(path, header, rows):
+    path.write_text(header + "\n" + "\n".join(",".join(repr(float(c)) if not isinstance(c, str) else c
+                                                        for c in r) for r in rows) + "\n")
+    return path
+
+
+def _strict_load(path):
+    import json
+
+    def refuse(token):
+        raise AssertionError(f"{path.name} holds the non-JSON token {token}")
+
+    return json.loads(path.read_text(), parse_constant=refuse)
+
+
+@pytest.mark.parametrize("columns", ["Wi", "Gamma"])
+def test_wi_infinite_data_fit_mu_I_and_say_M_is_not_identified(tmp_path, columns):
+    # issue 14 item 4: Wi = inf (Gamma = 0) data failed with "Out of range float values are not
+    # JSON compliant" (no file named); eqmu3 at Wi = inf is mu(I) exactly: M has no effect.
+    I = np.logspace(-4, 0, 12)
+    mu = laws.mu_I(I, TRUTH["mu1"], TRUTH["mu2"], TRUTH["I0"])
+    if columns == "Wi":
+        f = _write(tmp_path / "wiinf.csv", "I,Wi,mu", [(i, "inf", m) for i, m in zip(I, mu, strict=True)])
+    else:
+        f = _write(tmp_path / "g0.csv", "I,shear_rate,Gamma,mu",
+                   [(i, 100 * i, 0.0, m) for i, m in zip(I, mu, strict=True)])
+    result, params, written = calibrate_csv(f, out_dir=tmp_path / "out", plot=False)
+    assert result.form == "mu_I_Wi"
+    assert result.unidentifiable == ("M",)
+    assert set(result.values) == set(result.stderr) == {"mu1", "mu2", "I0"}
+    for k, v in TRUTH.items():  # noise-free data: the identified parameters are exact
+        assert result.values[k] == pytest.approx(v, rel=1e-7)
+        assert math.isfinite(result.stderr[k])
+    assert np.all(np.isnan(result.covariance[3])) and np.all(np.isfinite(result.covariance[:3, :3]))
+    assert params.M == 0.0 and params.Gamma == 0.0  # M from the base set (glass beads)
+    doc = _strict_load(written[0])
+    prov = doc["provenance"]
+    assert prov["unidentifiable"] == ["M"]
+    assert prov["values"]["M"] is None and prov["stderr"]["M"] is None
+    assert prov["stderr"]["mu1"] == result.stderr["mu1"]
+
+
+def test_constant_mu_fits_the_plateau_and_says_I0_is_not_identified(tmp_path):
+    # mu = 0.5 everywhere: mu1 = mu2 = 0.5 and then I0 has no effect (was: inf errors, silently)
+    I = np.logspace(-4, 0, 12)
+    f = _write(tmp_path / "const.csv", "I,mu", [(i, 0.5) for i in I])
+    result, params, written = calibrate_csv(f, out_dir=tmp_path / "out")
+    assert result.unidentifiable == ("I0",)
+    assert result.values["mu1"] == pytest.approx(0.5, rel=1e-9)
+    assert result.values["mu2"] == pytest.approx(0.5, rel=1e-9)
+    assert all(math.isfinite(v) for v in result.stderr.values())
+    assert params.I0 == 0.279  # not identified: from the base set
+    np.testing.assert_allclose(laws.mu_I(I, params.mu1, params.mu2, params.I0), 0.5, rtol=1e-9)
+    assert _strict_load(written[0])["provenance"]["stderr"]["I0"] is None
+    assert [w.name for w in written] == ["calibrated_parameters.json", "calibration_residuals.png"]
+
+
+def test_identical_rows_identify_nothing_and_are_an_error_writing_nothing(tmp_path):
+    # 12 copies of one point: one equation for three unknowns (was: stderr 0, silently)
+    f = _write(tmp_path / "same.csv", "I,mu", [(0.01, 0.5)] * 12)
+    with pytest.raises(ValueError, match=r"same\.csv: the data identify none of the parameters.*"
+                                         r"12 points, 1 distinct"):
+        calibrate_csv(f, out_dir=tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_summary_is_strict_json_with_null_for_what_is_not_identified():
+    import json
+
+    I = np.logspace(-4, 0, 10)
+    d = CalibrationData("I", I, laws.mu_I(I, 0.3, 0.6, 0.1), np.full(I.size, np.inf))
+    s = fit_law(d).summary()
+    text = json.dumps(s, allow_nan=False)
+    assert json.loads(text)["values"]["M"] is None and s["unidentifiable"] == ["M"]
+    assert list(s["values"]) == ["mu1", "mu2", "I0", "M"]
+
+
+def test_well_posed_fit_identifies_every_parameter():
+    r = fit_law(_synthetic(3, with_wi=True))
+    assert r.unidentifiable == () and set(r.values) == {"mu1", "mu2", "I0", "M"}
+    assert np.all(np.isfinite(r.covariance))

@@ -1,13 +1,19 @@
 """Least-squares fit of the law to measured (I or J, mu[, Wi]) points.
 
 The residual is relative, ``(mu_model - mu)/mu``: the natural choice for friction data whose
-error is a percentage. Standard errors come from the Jacobian at the optimum,
-``cov = s^2 (J^T J)^-1`` with ``s^2 = SSR/(n - p)`` (the usual Gauss-Newton estimate).
+error is a percentage. Standard errors come from the Jacobian at the optimum (the Gauss-Newton
+estimate of :mod:`constitutive.calibration.uncertainty`).
+
+Degenerate data fit what they identify: a parameter the data do not determine (``M`` when every
+``Wi`` is infinite, i.e. ``Gamma = 0``; ``I0`` when ``mu`` is constant) is listed in
+:attr:`FitResult.unidentifiable`, has no value or standard error in the result (and ``null``
+in its JSON summary), and a parameter set made from the fit takes it from its base set.
+Data that identify no parameter at all (identical rows) are a ``ValueError``.
 """
 
 from __future__ import annotations
 
-import json
+import logging
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -19,7 +25,10 @@ from scipy.optimize import least_squares
 
 from constitutive import laws
 from constitutive.calibration.data import CalibrationData, read_csv
+from constitutive.calibration.uncertainty import least_squares_uncertainty
 from constitutive.params import GLASS_BEADS, LawParameters
+
+log = logging.getLogger(__name__)
 
 #: The fitted forms and their parameter names (x0 is I0 or J0).
 FORMS: dict[str, tuple[str, ...]] = {
@@ -40,39 +49,64 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
 
 @dataclass(frozen=True)
 class FitResult:
-    """Fitted parameters with their standard errors and the quality of the fit."""
+    """Fitted parameters with their standard errors and the quality of the fit.
+
+    ``values`` and ``stderr`` hold the parameters the data identify; ``unidentifiable`` names the
+    others of the form (module docstring); ``optimum`` has every parameter where the search
+    ended (the unidentified ones anywhere along a direction that does not change the fit).
+    """
 
     form: str
     values: dict[str, float]
     stderr: dict[str, float]
-    covariance: np.ndarray
+    covariance: np.ndarray  #: over FORMS[form]; nan rows and columns for the unidentified
     residual_rms: float  #: RMS of the relative residuals
     n_points: int
     success: bool
     message: str
     residuals: np.ndarray = field(repr=False)
+    unidentifiable: tuple[str, ...] = ()
+    optimum: dict[str, float] = field(default_factory=dict, repr=False)
 
     def law_parameters(self, base: LawParameters | None = None) -> LawParameters:
-        """The fitted law as a parameter set; fields not fitted come from ``base``."""
+        """The fitted law as a parameter set; fields not fitted or not identified come from ``base``."""
         base = base or GLASS_BEADS
         law = "dry" if self.form.startswith("mu_I") else "suspension"
         changes: dict[str, Any] = {"law": law, **self.values, "name": f"fit-{self.form}"}
-        if "M" not in self.values:
+        if "M" not in FORMS[self.form]:
             changes["M"] = 0.0
             changes["Gamma"] = 0.0
-        return base.replace(**changes)
+        try:
+            return base.replace(**changes)
+        except ValueError as exc:
+            raise ValueError(
+                f"the fit ({self.values}) with {list(self.unidentifiable)} from the base set "
+                f"{base.name!r} is not a valid law: {exc}"
+            ) from None
 
     def summary(self) -> dict[str, Any]:
-        """JSON-ready summary (values, standard errors, residual, counts)."""
+        """JSON-ready summary (values, standard errors, unidentified parameters, residual, counts).
+
+        Strict JSON: every number is finite; a parameter not identified is ``null`` in
+        ``values`` and ``stderr`` and named in ``unidentifiable``.
+        """
+        names = FORMS[self.form]
         return {
             "form": self.form,
-            "values": self.values,
-            "stderr": self.stderr,
+            "values": {k: self.values.get(k) for k in names},
+            "stderr": {k: self.stderr.get(k) for k in names},
+            "unidentifiable": list(self.unidentifiable),
             "residual_rms_relative": self.residual_rms,
             "n_points": self.n_points,
             "success": self.success,
             "message": self.message,
         }
+
+    def model_mu(self, x: np.ndarray, Wi: np.ndarray | None = None) -> np.ndarray:
+        """The fitted curve at numbers ``x`` (and ``Wi`` for the forms with M), from :attr:`optimum`."""
+        theta = np.array([self.optimum[k] for k in FORMS[self.form]])
+        wi = Wi if self.form.endswith("_Wi") else None
+        return _model(self.form, theta, np.asarray(x, dtype=float), wi)
 
 
 def _model(form: str, theta: np.ndarray, x: np.ndarray, Wi: np.ndarray | None) -> np.ndarray:
@@ -134,25 +168,31 @@ def fit_law(
     theta = sol.x
     if theta[1] < theta[0]:
         raise ValueError(f"{data.source}: the data imply mu2 < mu1 (mu1={theta[0]:.4g}, mu2={theta[1]:.4g})")
-    dof = max(data.n - len(names), 1)
-    s2 = float(np.sum(sol.fun**2)) / dof
-    jtj = sol.jac.T @ sol.jac
-    try:
-        cov = np.linalg.inv(jtj) * s2
-    except np.linalg.LinAlgError:
-        cov = np.full((len(names), len(names)), np.inf)
-    se = np.sqrt(np.clip(np.diag(cov), 0.0, np.inf))
-    values = {k: float(v) for k, v in zip(names, theta, strict=True)}
+    unc = least_squares_uncertainty(sol.jac, sol.fun)
+    names_ok = tuple(k for k, ok in zip(names, unc.identified, strict=True) if ok)
+    lost = tuple(k for k in names if k not in names_ok)
+    if not names_ok:
+        distinct = np.unique(np.column_stack([data.x, data.mu] + ([] if Wi is None else [Wi])), axis=0)
+        raise ValueError(
+            f"{data.source}: the data identify none of the parameters {list(names)} of {form} "
+            f"({data.n} points, {len(distinct)} distinct): nothing can be fitted"
+        )
+    if lost:
+        log.warning("%s: the data do not identify %s of %s; fitted %s only",
+                    data.source, ", ".join(lost), form, ", ".join(names_ok))
+    optimum = {k: float(v) for k, v in zip(names, theta, strict=True)}
     return FitResult(
         form=form,
-        values=values,
-        stderr={k: float(v) for k, v in zip(names, se, strict=True)},
-        covariance=cov,
+        values={k: optimum[k] for k in names_ok},
+        stderr={k: float(v) for k, v, ok in zip(names, unc.stderr, unc.identified, strict=True) if ok},
+        covariance=unc.covariance,
         residual_rms=float(np.sqrt(np.mean(sol.fun**2))),
         n_points=data.n,
         success=bool(sol.success),
         message=str(sol.message),
         residuals=sol.fun.copy(),
+        unidentifiable=lost,
+        optimum=optimum,
     )
 
 
@@ -163,9 +203,7 @@ def plot_fit(data: CalibrationData, result: FitResult, path: str | Path) -> Path
     fig, (ax, axr) = pyplot().subplots(2, 1, figsize=(6, 6), sharex=True, height_ratios=[3, 1])
     order = np.argsort(data.x)
     ax.semilogx(data.x, data.mu, "o", ms=4, label="data")
-    Wi = data.Wi if result.form.endswith("_Wi") else None
-    theta = np.array([result.values[k] for k in FORMS[result.form]])
-    model = _model(result.form, theta, data.x, Wi)
+    model = result.model_mu(data.x, data.Wi)
     ax.semilogx(data.x[order], model[order], "-", label=f"fit {result.form}")
     ax.set_ylabel("mu")
     ax.legend()
@@ -197,7 +235,6 @@ def calibrate_csv(
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         provenance = {"kind": "fit to data", "data": str(path), **result.summary()}
-        json.dumps(provenance, allow_nan=False)  # fail before writing if not serializable
         written.append(params.save(out / "calibrated_parameters.json", provenance=provenance))
         if plot:
             written.append(plot_fit(data, result, out / "calibration_residuals.png"))

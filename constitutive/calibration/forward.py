@@ -41,6 +41,7 @@ from constitutive import _checks as chk
 from constitutive import laws
 from constitutive.calibration.data import CalibrationData
 from constitutive.calibration.fit import FitResult, fit_law
+from constitutive.calibration.uncertainty import least_squares_uncertainty
 from constitutive.mct import ITTModel, bagnold_state, glass_transition_packing_fraction
 from constitutive.mct import structural_relaxation_rate as _gamma_rate
 from constitutive.numbers import (
@@ -156,10 +157,8 @@ class PhiCalibration:
 
     def law_mu(self) -> np.ndarray:
         """The fitted eqmu3 at the solved points (I and Wi of each point)."""
-        v = self.law.values
         wi = np.full_like(self.Pe, np.inf) if self.glass else self.Pe / self.Gamma
-        x0 = v.get("I0", v.get("J0"))
-        return np.asarray(laws.mu_I_Wi(self.x, wi, v["mu1"], v["mu2"], x0, v.get("M", 0.0)))
+        return self.law.model_mu(self.x, wi)
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready numbers (no arrays)."""
@@ -174,8 +173,8 @@ class PhiCalibration:
             "eqmu2": {k: (None if math.isnan(v) else v) for k, v in self.eqmu2.items()},
             "eqmu2_stderr": {k: (None if math.isnan(v) else v) for k, v in self.eqmu2_stderr.items()},
             "eqmu2_relative_rms": self.rms,
-            "eqmu3": self.law.values,
-            "eqmu3_stderr": self.law.stderr,
+            "eqmu3": self.law.summary()["values"],  # null where not identified
+            "eqmu3_stderr": self.law.summary()["stderr"],
             "eqmu3_relative_rms": self.law.residual_rms,
             "Pe_range": [float(self.Pe[0]), float(self.Pe[-1])],
         }
@@ -187,7 +186,7 @@ class ForwardCalibration:
 
     settings: ForwardSettings
     states: tuple[PhiCalibration, ...]
-    M: float  #: geometric mean of the liquid states' eqmu3 M (nan if none)
+    M: float  #: geometric mean of the liquid states' eqmu3 M, where identified (nan if none)
     M_stderr: float
 
     @property
@@ -208,7 +207,14 @@ class ForwardCalibration:
         the reference ``pressure`` [Pa] (0 at or above phi_g; see :meth:`gamma_si`).
         """
         base = base or GLASS_BEADS
-        v = self.reference.law.values
+        ref = self.reference
+        lost = [k for k in ref.law.unidentifiable if k != "M"]  # M: from the liquid states
+        if lost:
+            raise ValueError(
+                f"the solver's flow curve at phi_ref={ref.phi} does not identify {lost}: "
+                "widen its Pe range (ForwardSettings.decades, beyond)"
+            )
+        v = ref.law.values
         gam = self.gamma_si(base, pressure, base.packing_fraction)
         scale = {"I0": v["I0"]} if "I0" in v else {"J0": v["J0"]}
         return base.replace(
@@ -310,7 +316,9 @@ def fit_eqmu2(
     """Fit eqmu2 ``M1a/(1 + M2a/Pe) + M1b/(1 + M2b/Wi)`` with ``Wi = Pe/Gamma`` to a flow curve.
 
     Scales are fitted in log space (the curve spans many decades); relative residuals. In the
-    glass (``Gamma = 0``) ``M2b`` is undetermined and returned as nan.
+    glass (``Gamma = 0``) ``M2b`` is undetermined and returned as nan; a standard error is nan
+    where the flow curve does not identify the parameter
+    (:mod:`constitutive.calibration.uncertainty`).
     Returns (values, standard errors, relative RMS).
     """
     Pe = np.asarray(Pe, dtype=float)
@@ -345,13 +353,7 @@ def fit_eqmu2(
             best = sol
     assert best is not None
     th = best.x
-    dof = max(Pe.size - th.size, 1)
-    s2 = float(np.sum(best.fun**2)) / dof
-    try:
-        cov = np.linalg.inv(best.jac.T @ best.jac) * s2
-        se_th = np.sqrt(np.clip(np.diag(cov), 0.0, np.inf))
-    except np.linalg.LinAlgError:
-        se_th = np.full(th.size, np.inf)
+    se_th = least_squares_uncertainty(best.jac, best.fun).stderr  # nan where not identified
     vals = unpack(th)
     se = {"M1a": se_th[0], "M2a": vals["M2a"] * se_th[1], "M1b": se_th[2], "M2b": math.nan}
     if not glass:
@@ -419,7 +421,7 @@ def forward_calibration(
             PhiCalibration(phi, gamma == 0.0, gamma, pe_b, mu_b, i_b, p_b, pe, mu, inertial, pres,
                            vals, se, rms, law, viscous)
         )
-    liquid = [s for s in states if not s.glass]
+    liquid = [s for s in states if not s.glass and "M" in s.law.values]
     if liquid:
         logs = np.log([s.law.values["M"] for s in liquid])
         M = float(math.exp(logs.mean()))

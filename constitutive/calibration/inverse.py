@@ -86,7 +86,10 @@ def _trial_law(theta: np.ndarray, settings: ForwardSettings) -> dict[str, float]
     model = dict(settings.model) | {k: float(math.exp(v)) for k, v in zip(UNKNOWNS, theta, strict=True)}
     trial = dataclasses.replace(_reference_only(settings), model=model)
     fc = forward_calibration(trial, executor="serial", quiet=True)
-    return fc.reference.law.values
+    law = fc.reference.law
+    if law.unidentifiable:
+        raise ValueError(f"trial {model}: the flow curve does not identify {list(law.unidentifiable)}")
+    return law.values
 
 
 def _search(args: tuple[dict[str, float], dict[str, float], ForwardSettings, float]) -> dict[str, Any]:
@@ -137,7 +140,11 @@ def inverse_calibration(
     found = {k: float(math.exp(v)) for k, v in zip(UNKNOWNS, best["theta"], strict=True)}
     model = dict(settings.model) | found
     full = forward_calibration(dataclasses.replace(settings, model=model), executor, quiet)
-    achieved = {k: full.reference.law.values[k] for k in goal}
+    law = full.reference.law
+    if any(k not in law.values for k in goal):
+        raise RuntimeError(f"inverse calibration: with {found} the flow curve does not identify "
+                           f"{list(law.unidentifiable)}")
+    achieved = {k: law.values[k] for k in goal}
     err = {k: achieved[k] / goal[k] - 1.0 for k in goal}
     result = InverseResult(goal, found, achieved, err, sum(r["evaluations"] for r in runs), full)
     if result.max_relative_error > rtol:

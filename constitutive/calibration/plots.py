@@ -60,7 +60,7 @@ def plot_mu_I(fc: ForwardCalibration, path: str | Path) -> Path:
     for s in fc.states:
         ax.semilogx(s.I, s.mu, ".", ms=3, label=f"phi = {s.phi:.3f}")
     ax.semilogx([s.I_B for s in fc.states], [s.mu_B for s in fc.states], "k*", ms=8, label="Bagnold")
-    v = fc.reference.law.values
+    v = fc.reference.law.optimum
     grid = np.logspace(-9, 0, 200)
     ax.semilogx(grid, laws.mu_I(grid, v["mu1"], v["mu2"], v["I0"]), "r-", label="calibrated mu(I)")
     ax.set_xlabel("I")
