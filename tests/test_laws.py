@@ -150,3 +150,10 @@ def test_eqreferee_errors_name_J_and_J0():
         laws.mu_J_Wi(-1.0, 1.0, 0.32, 0.7, 0.005, 0.0)
     with pytest.raises(ValueError, match="J0 must"):
         laws.mu_J_Wi(1.0, 1.0, 0.32, 0.7, 0.0, 0.0)
+
+
+def test_mu_point_of_floats_does_not_touch_numpy(monkeypatch):
+    # the FMU's per-step path: one state of Python floats is computed without numpy
+    monkeypatch.setattr(laws, "np", None)
+    for x, wi, M in ((0.0, 0.0, 0.5), (0.01, 3.0, 0.5), (math.inf, math.inf, 0.0), (2.0, 0.0, 0.0)):
+        assert type(laws.mu_point(x, wi, MU1, MU2, I0, M)) is float
