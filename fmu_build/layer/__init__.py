@@ -1,0 +1,32 @@
+"""The dynamic FMU of the flowing layer, ``GranularLayer.fmu`` (FMI 2.0 co-simulation, pythonfmu).
+
+``build_layer_fmu(params=None, out_dir=".", **options)`` builds it (:mod:`.build`); the slave is
+:mod:`.slave`, the time stepping and flow state :mod:`.engine` (usable without FMI: :class:`Layer`),
+``validate_layer(path)`` lists the problems FMPy and this package's own checks find
+(:mod:`.validation`), :mod:`.tilting` runs the tilting-plane system of ``examples/tilting_plane``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from constitutive.params import LawParameters
+
+
+def build_layer_fmu(params: str | Path | LawParameters | None = None, out_dir: str | Path = ".",
+                    **options: Any) -> Path:
+    """Build ``GranularLayer.fmu`` in ``out_dir`` (defaults from ``params`` and ``options``)."""
+    from fmu_build.layer.build import build_layer_fmu as _build
+
+    return _build(params, out_dir, **options)
+
+
+def validate_layer(path: str | Path) -> list[str]:
+    """Problems found in the layer FMU at ``path`` (an empty list when there are none)."""
+    from fmu_build.layer.validation import validate as _validate
+
+    return _validate(path)
+
+
+__all__ = ["build_layer_fmu", "validate_layer"]
