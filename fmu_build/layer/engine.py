@@ -21,15 +21,28 @@ its input), with its own substeps:
 A change of slope costs two vector scalings: the pressure at the quadrature points scales with
 ``cos(zeta)``, the body force with ``sin(zeta)``; basis, mass matrix and Dirichlet set are kept.
 
-The flow state is decided from the layer's own record, with the rules by which
-:mod:`continuum.window` decides a run at its horizon (no use of mu1 or mu2 except the creep test
-against mu1, as there): ``accelerating`` when the mean velocity U grows (``U dU/dt > 0``) with
-a relative rate ``r = (dU/dt) t_e/U`` above ``accelerating_rate`` (1/2: faster than ``sqrt(t)``),
-``t_e`` being the time since the current growth phase began (the start, the last arrest or the
-last time the acceleration changed sign), once ``t_e`` exceeds ``t_min`` (in ``sqrt(h/g)``);
-otherwise ``arrested`` (a yield-stress law whose largest I is below ``arrest_fraction * x0``),
-``creeping`` (a law without yield stress whose friction is below mu1 over the loaded half of the
-layer) or ``steady``.
+The flow state is decided from the layer's own record, instant by instant, with the classes and
+the tests of :mod:`continuum.window` (arrested, creeping, steady, accelerating). The window
+decides whether a run at a held slope still accelerates from the relative rate ``(dU/dt) t/U``
+of the mean velocity U since the start of the run; a co-simulated layer has no such start (its
+slope changes all the time), so the elapsed time is replaced by the layer's own relaxation time
+``T = rho_m h/(d tau_b/dU)``, with the stiffness of the basal friction ``d tau_b/dU ~ (d tau/d
+gdot)_b gdot_b/U`` (the profile keeps its shape). The relative rate over that time,
+
+    r = rho_m h (dU/dt) / ((d tau/d gdot)_b gdot_b),
+
+is the inertia of the layer over the friction's resistance to a change of its velocity: ``r ->
+0`` at a steady state, ``r`` small while the layer follows a slowly changing slope, ``r -> inf``
+in a runaway above delta_D (mu saturates at mu2, ``I dmu/dI -> 0``) and at a start from rest.
+The layer is
+
+* ``arrested``: a yield-stress law whose largest I is below ``arrest_fraction * x0`` (as the
+  window's test);
+* ``accelerating``: U grows (``U dU/dt > 0``) with ``r > runaway_ratio`` (default 1);
+* ``creeping``: a law without yield stress whose friction is below mu1 over the loaded half of the
+  layer (as the window's test);
+* ``steady`` otherwise (flowing at, or relaxing toward, a steady state; a layer slowing down on
+  its way to rest is counted here too, as the window counts a run that no longer accelerates).
 """
 
 from __future__ import annotations
@@ -96,8 +109,7 @@ class LayerSettings:
     initial: str = "rest"  #: "rest" or "steady" (the steady profile at the start slope)
     regularization: float = DEFAULT_REGULARIZATION  #: delta of the yield regularization [-]
     arrest_fraction: float = 3e-4  #: I/x0 below which a yield-stress layer is arrested [-]
-    accelerating_rate: float = 0.5  #: r above which a growing layer is accelerating [-]
-    t_min: float = 5.0  #: shortest growth phase called accelerating [sqrt(h/g)]
+    runaway_ratio: float = 1.0  #: r above which a growing layer is accelerating [-]
     gravity: float = inc.GRAVITY  #: [m/s^2]
 
     def __post_init__(self) -> None:
@@ -117,10 +129,7 @@ class LayerSettings:
             raise ValueError(f"initial must be one of {INITIAL_STATES}, got {self.initial!r}")
         _number("regularization", self.regularization, 0.0)
         _number("arrest_fraction", self.arrest_fraction, 0.0)
-        rate = _number("accelerating_rate", self.accelerating_rate, 0.0)
-        if rate >= 1.0:
-            raise ValueError(f"accelerating_rate must lie in (0, 1), got {self.accelerating_rate!r}")
-        _number("t_min", self.t_min, 0.0, strict=False)
+        _number("runaway_ratio", self.runaway_ratio, 0.0)
         _number("gravity", self.gravity, 0.0)
 
     @property
@@ -140,8 +149,7 @@ class LayerState:
 
     ``levels`` are the velocity dof vectors of the last (up to three) accepted substeps, newest
     first, ``steps`` the sizes of the substeps between them; ``next_substep`` the controller's
-    proposal. ``growth_start`` is the start of the current growth phase [s] and ``last_rate`` the
-    sign of the last mean acceleration (both for the flow state).
+    proposal.
     """
 
     time: float
@@ -150,8 +158,6 @@ class LayerState:
     steps: tuple[float, ...]
     next_substep: float
     acceleration: tuple[float, ...]  #: du/dt of the last substep (dofs) [m/s^2]
-    growth_start: float
-    last_rate: float
     substeps: int = 0  #: accepted substeps so far
     newton_iterations: int = 0  #: Newton iterations so far
 
@@ -168,7 +174,6 @@ class LayerState:
                 levels=tuple(tuple(float(x) for x in lv) for lv in data["levels"]),
                 steps=tuple(float(s) for s in data["steps"]), next_substep=float(data["next_substep"]),
                 acceleration=tuple(float(x) for x in data["acceleration"]),
-                growth_start=float(data["growth_start"]), last_rate=float(data["last_rate"]),
                 substeps=int(data["substeps"]), newton_iterations=int(data["newton_iterations"]),
             )
         except (KeyError, TypeError, ValueError) as exc:
@@ -260,7 +265,7 @@ class Layer:
         first = s.fixed_substep if s.fixed_substep > 0.0 else min(s.first_substep, s.max_substep)
         return LayerState(
             time=0.0, slope=slope_deg, levels=(tuple(u.tolist()),), steps=(), next_substep=first,
-            acceleration=tuple(np.zeros(n).tolist()), growth_start=0.0, last_rate=0.0,
+            acceleration=tuple(np.zeros(n).tolist()),
         )
 
     def outputs(self, state: LayerState) -> LayerOutputs:
@@ -268,25 +273,24 @@ class Layer:
         problem = self.problem(state.slope)
         u = np.asarray(state.levels[0])
         a = float(problem.weights @ np.asarray(state.acceleration)) / problem.length
-        base_rate = problem.boundary_shear_rate(u, at_start=True)
-        p_base = math.cos(math.radians(state.slope)) * self._unit_base_pressure
-        tau_b = float(problem.stress.stress(np.array([base_rate]), np.array([p_base]))[0])
+        base_rate = np.array([problem.boundary_shear_rate(u, at_start=True)])
+        p_base = np.array([math.cos(math.radians(state.slope)) * self._unit_base_pressure])
+        tau_b = float(problem.stress.stress(base_rate, p_base)[0])
+        resistance = float(problem.stress.tangent(base_rate, p_base)[0] * abs(base_rate[0]))
         return LayerOutputs(
             surface_velocity=float(u[problem.probe]), mean_velocity=problem.mean(u),
             flux=float(problem.weights @ u), basal_shear_stress=tau_b,
-            max_inertial_number=problem.max_number(u), flow_state=self._flow_state(problem, state, u, a),
-            mean_acceleration=a,
+            max_inertial_number=problem.max_number(u),
+            flow_state=self._flow_state(problem, u, a, resistance), mean_acceleration=a,
         )
 
-    def _flow_state(self, problem: FlowProblem, state: LayerState, u: np.ndarray, a: float) -> int:
-        s = self.settings
-        U = problem.mean(u)
-        t_e = state.time - state.growth_start
-        if U != 0.0 and a * U > 0.0 and t_e > s.t_min * s.time_unit:
-            if a * t_e / U > s.accelerating_rate:
-                return FLOW_STATES.index("accelerating")
+    def _flow_state(self, problem: FlowProblem, u: np.ndarray, a: float, resistance: float) -> int:
+        """The flow-state code (module docstring); ``resistance`` is ``(d tau/d gdot)_b |gdot_b|``."""
         if self.params.has_yield_stress and problem.max_number(u) < self._arrest:
             return FLOW_STATES.index("arrested")
+        inertia = problem.inertial_density * problem.length * abs(a)
+        if a * problem.mean(u) > 0.0 and inertia > self.settings.runaway_ratio * resistance:
+            return FLOW_STATES.index("accelerating")
         if not self.params.has_yield_stress and problem.max_friction(u) < self.params.mu1:
             return FLOW_STATES.index("creeping")
         return FLOW_STATES.index("steady")
@@ -310,7 +314,6 @@ class Layer:
         t = state.time
         proposal = state.next_substep
         accel = np.asarray(state.acceleration)
-        growth_start, last_rate = state.growth_start, state.last_rate
         count, iterations = state.substeps, state.newton_iterations
         scale = abs(math.sin(math.radians(slope_deg))) * self._load_norm_unit
         while t_end - t > 1e-12 * max(1.0, abs(t_end)):
@@ -334,17 +337,10 @@ class Layer:
             else:
                 factor = _MAX_RATIO if err == 0.0 else min(_MAX_RATIO, max(0.2, 0.9 * err ** (-1.0 / 3.0)))
                 proposal = min(s.max_substep, h * factor)
-            rate = float(problem.weights @ a_new)
-            U = float(problem.weights @ u_new)
-            if (rate * U > 0.0) != (last_rate > 0.0) or (
-                self.params.has_yield_stress and problem.max_number(u_new) < self._arrest
-            ):
-                growth_start = t
-            last_rate = math.copysign(1.0, rate * U) if rate * U != 0.0 else 0.0
         return LayerState(
             time=t, slope=slope_deg, levels=tuple(tuple(lv.tolist()) for lv in levels),
             steps=tuple(steps), next_substep=proposal, acceleration=tuple(accel.tolist()),
-            growth_start=growth_start, last_rate=last_rate, substeps=count, newton_iterations=iterations,
+            substeps=count, newton_iterations=iterations,
         )
 
     def _substep(
