@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import math
 
+from constitutive import _checks as chk
 from constitutive.params import LawParameters
 from continuum import incline as inc
-from continuum import window as win
-from continuum._checks import positive, slope
-from continuum.transient import integrate
+from continuum.base import GRAVITY, Discretization, initial_velocity
+from continuum.transient import Record, TimeStepping, integrate
 
 
 def arrest_time(
@@ -23,12 +23,12 @@ def arrest_time(
     first_step: float = 0.01,
     growth: float = 1.05,
     t_end: float = 1e6,
-    gravity: float = inc.GRAVITY,
+    gravity: float = GRAVITY,
 ) -> float:
     """Time [s] for a layer flowing with a Bagnold profile to stop at ``slope_deg`` < delta_S.
 
     The initial state is the profile of ``x = initial_number`` (default x0) under the pressure
-    of the layer (:func:`continuum.window.flowing_state`); the layer counts as stopped when its
+    of the layer (:func:`continuum.incline.flowing_state`); the layer counts as stopped when its
     largest I (or J) falls below ``arrest_number``. Times ``first_step``, ``t_end`` are in units
     of ``sqrt(h/g)``. Raises ``ValueError`` for a law without a yield stress (it never stops, it
     creeps), and when the layer has not stopped by ``t_end``.
@@ -38,21 +38,21 @@ def arrest_time(
             f"arrest_time needs a law with a yield stress, got Gamma={params.Gamma!r}, M={params.M!r}, "
             f"mu1={params.mu1!r}: such a layer creeps and never stops"
         )
-    slope("slope_deg", slope_deg)
-    h = positive("depth", depth)
-    positive("arrest_number", arrest_number)
-    x0 = params.x0 if initial_number is None else positive("initial_number", initial_number)
-    problem = inc.incline_problem(params, slope_deg, h, n_elements, order, None, regularization, gravity)
-    shape = win.flowing_state(params, "incline", h, gravity, number=x0)
+    chk.in_open_interval("slope_deg", slope_deg, 0.0, 90.0)
+    h = chk.positive_float("depth", depth)
+    chk.positive_float("arrest_number", arrest_number)
+    x0 = params.x0 if initial_number is None else chk.positive_float("initial_number", initial_number)
+    disc = Discretization(n_elements, order, None, regularization)
+    problem = inc.incline_problem(params, slope_deg, h, disc, gravity)
+    shape = inc.flowing_state(params, h, gravity, number=x0)
     unit = math.sqrt(h / gravity)
 
-    def stopped(t: float, u, record: dict) -> str | None:
-        return "stopped" if record["xmax"][-1] < arrest_number else None
+    def stopped(t: float, u, record: Record) -> str | None:
+        return "stopped" if record.max_number[-1] < arrest_number else None
 
-    series = integrate(
-        problem, inc.initial_velocity(problem, shape), first_step * unit, t_end * unit, "bdf2",
-        dt_max=t_end * unit, growth=growth, monitor=stopped, velocity_scale=math.sqrt(gravity * h),
-    )
+    stepping = TimeStepping(first_step * unit, "bdf2", t_end * unit, growth)
+    series = integrate(problem, initial_velocity(problem, shape), t_end * unit, stepping, stopped,
+                       None, math.sqrt(gravity * h))
     if series.stop_reason != "stopped":
         raise ValueError(
             f"slope_deg={slope_deg!r}: the layer has not stopped by t_end={t_end!r} sqrt(h/g) "

@@ -1,7 +1,7 @@
 """Closed-form steady states of the 1D flows, the references of the tests.
 
 All take SI units and a :class:`~constitutive.params.LawParameters`; they use the buoyant and
-inertial densities of :mod:`continuum.incline` and standard gravity unless told otherwise.
+inertial densities of :mod:`continuum.base` and standard gravity unless told otherwise.
 """
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from constitutive import _checks as chk
 from constitutive.params import LawParameters
-from continuum import _checks as chk
-from continuum.incline import GRAVITY, buoyant_density
+from continuum.base import GRAVITY, buoyant_density
 
 
 def _require_plain(params: LawParameters, what: str) -> None:
@@ -43,15 +43,16 @@ def bagnold_profile(
 
     Dry grains (Bagnold profile; e.g. GDR MiDi, Eur. Phys. J. E 14, 341, 2004):
     ``u = (2/3) I_zeta sqrt(rho_b g cos(zeta)/rho_p)/d (h^(3/2) - (h - z)^(3/2))``, which is the
-    formula of DESIGN.md with ``rho_b = rho_p phi`` for a dry layer. Suspension, with
+    formula of docs/equations.md (section "Continuum model") with ``rho_b = rho_p phi`` for a
+    dry layer. Suspension, with
     ``gdot = J P/eta_f`` (a semi-Poiseuille profile, Cassar et al. 2005 in the viscous regime):
     ``u = J_zeta rho_b g cos(zeta)/eta_f (h z - z^2/2)``. Here ``I_zeta`` (``J_zeta``) is
     :func:`window_number` at ``tan(zeta)``.
     """
     _require_plain(params, "the Bagnold profile")
-    zeta = math.radians(chk.slope("slope_deg", slope_deg))
-    h = chk.positive("depth", depth)
-    chk.positive("grain_diameter", params.grain_diameter)
+    zeta = math.radians(float(chk.in_open_interval("slope_deg", slope_deg, 0.0, 90.0)))
+    h = chk.positive_float("depth", depth)
+    chk.positive_float("grain_diameter", params.grain_diameter)
     zz = np.asarray(z, dtype=float)
     if np.any((zz < 0.0) | (zz > h)):
         raise ValueError(f"z must lie in [0, depth={h!r}]")
@@ -60,7 +61,7 @@ def bagnold_profile(
     if params.law == "dry":
         scale = x * math.sqrt(confinement / params.grain_density) / params.grain_diameter
         return (2.0 / 3.0) * scale * (h**1.5 - (h - zz) ** 1.5)
-    eta = chk.positive("fluid_viscosity", params.fluid_viscosity)
+    eta = chk.positive_float("fluid_viscosity", params.fluid_viscosity)
     return x * confinement / eta * (h * zz - 0.5 * zz * zz)
 
 
@@ -81,8 +82,8 @@ def column_profile(
     (logarithmic shear zones) and ``u = u(y_p)`` in the plug. Requires ``a W < mu2``.
     """
     _require_plain(params, "the column profile")
-    W = chk.positive("half_width", half_width)
-    pw = chk.positive("wall_pressure", wall_pressure)
+    W = chk.positive_float("half_width", half_width)
+    pw = chk.positive_float("wall_pressure", wall_pressure)
     a = buoyant_density(params) * gravity / pw
     if a * W >= params.mu2:
         raise ValueError(f"driving ratio rho_b*g*W/P_w={a * W!r} must be below mu2={params.mu2!r}")
@@ -97,13 +98,14 @@ def column_profile(
 
 def plug_half_width(params: LawParameters, wall_pressure: float, gravity: float = GRAVITY) -> float:
     """``mu1 P_w/(rho_b g)`` [m], the half-width of the central plug (may exceed W: no flow)."""
-    return params.mu1 * chk.positive("wall_pressure", wall_pressure) / (buoyant_density(params) * gravity)
+    pw = chk.positive_float("wall_pressure", wall_pressure)
+    return params.mu1 * pw / (buoyant_density(params) * gravity)
 
 
 def _short_time(params: LawParameters, pressure: float) -> float:
     if params.law == "dry":
         return params.grain_diameter * math.sqrt(params.grain_density / pressure)
-    return chk.positive("fluid_viscosity", params.fluid_viscosity) / pressure
+    return chk.positive_float("fluid_viscosity", params.fluid_viscosity) / pressure
 
 
 def newtonian_creep_profile(
@@ -122,8 +124,8 @@ def newtonian_creep_profile(
         raise ValueError(
             f"the Newtonian creep limit needs Gamma > 0 and M > 0, got Gamma={params.Gamma!r}, M={params.M!r}"
         )
-    zeta = math.radians(chk.slope("slope_deg", slope_deg))
-    h = chk.positive("depth", depth)
+    zeta = math.radians(float(chk.in_open_interval("slope_deg", slope_deg, 0.0, 90.0)))
+    h = chk.positive_float("depth", depth)
     zz = np.asarray(z, dtype=float)
     confinement = buoyant_density(params) * gravity * math.cos(zeta)
     a = params.mu1 / (params.M * params.Gamma)
@@ -138,7 +140,7 @@ def newtonian_creep_profile(
             q = np.sqrt(s)
             return (2.0 / a) * (0.5 * q * q - c * q + c * c * np.log1p(q / c))
     else:
-        b = dm * chk.positive("fluid_viscosity", params.fluid_viscosity) / (confinement * params.x0)
+        b = dm * chk.positive_float("fluid_viscosity", params.fluid_viscosity) / (confinement * params.x0)
         c = b / a
 
         def F(s: np.ndarray) -> np.ndarray:

@@ -1,10 +1,10 @@
 """The vertical column (chute): flow between two rough walls 2W apart, 1D across the width.
 
-Model (DESIGN.md), y in [-W, W], gravity along the channel::
+Model (docs/equations.md, section "Continuum model"), y in [-W, W], gravity along the channel::
 
     rho_m du/dt = d tau/dy + rho_b g,   P = P_w (uniform),   u(-W) = u(W) = 0
 
-with the densities of :mod:`continuum.incline` (buoyant ``rho_b`` drives, ``rho_m`` accelerates).
+with the densities of :mod:`continuum.base` (buoyant ``rho_b`` drives, ``rho_m`` accelerates).
 In a steady state ``tau(y) = -rho_b g y`` (symmetry), so ``|tau|/P_w = rho_b g |y|/P_w``: a central
 plug where this is below mu1 and shear zones at the walls. The window is set by the driving
 ratio ``rho_b g W/P_w`` against mu1 and mu2.
@@ -13,16 +13,19 @@ ratio ``rho_b g W/P_w`` against mu1 and mu2.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from constitutive import _checks as chk
+from constitutive import model
 from constitutive.params import LawParameters
-from continuum import _checks as chk
 from continuum import mesh as meshes
 from continuum import steady
-from continuum.incline import (
+from continuum.base import (
     GRAVITY,
+    Discretization,
     InitialState,
     buoyant_density,
     inertial_density,
@@ -32,7 +35,7 @@ from continuum.incline import (
 from continuum.newton import NewtonSettings
 from continuum.problem import FlowProblem, lagrange_basis
 from continuum.stress import DEFAULT_REGULARIZATION, FlowStress
-from continuum.transient import Monitor, TimeSeries, integrate
+from continuum.transient import Monitor, TimeStepping, Transient, integrate
 
 
 def driving_ratio(
@@ -46,7 +49,7 @@ def wall_pressure_for_ratio(
     params: LawParameters, half_width: float, ratio: float, gravity: float = GRAVITY
 ) -> float:
     """The wall pressure [Pa] that gives the driving ratio ``ratio``."""
-    chk.positive("ratio", ratio)
+    chk.positive_float("ratio", ratio)
     return buoyant_density(params) * gravity * half_width / ratio
 
 
@@ -80,24 +83,23 @@ def column_problem(
     params: LawParameters,
     half_width: float,
     wall_pressure: float,
-    n_elements: int = 200,
-    order: int = 2,
-    grading: float = 1.0,
-    regularization: float = DEFAULT_REGULARIZATION,
+    discretization: Discretization | None = None,
     gravity: float = GRAVITY,
 ) -> FlowProblem:
-    """The :class:`~continuum.problem.FlowProblem` of the column (``grading`` toward both walls)."""
-    W = chk.positive("half_width", half_width)
-    pw = chk.positive("wall_pressure", wall_pressure)
-    g = chk.positive("gravity", gravity)
-    chk.positive("grain_diameter", params.grain_diameter)
-    k = chk.order(order)
-    basis = lagrange_basis(meshes.interval(-W, W, n_elements, grading, toward="both"), k)
+    """The :class:`~continuum.problem.FlowProblem` of the column (``grading`` toward both walls;
+    ``None`` means uniform)."""
+    W = chk.positive_float("half_width", half_width)
+    pw = chk.positive_float("wall_pressure", wall_pressure)
+    g = chk.positive_float("gravity", gravity)
+    chk.positive_float("grain_diameter", params.grain_diameter)
+    d = Discretization(elements=200) if discretization is None else discretization
+    beta = 1.0 if d.grading is None else d.grading
+    basis = lagrange_basis(meshes.interval(-W, W, d.elements, beta, toward="both"), d.order)
     walls = basis.get_dofs(lambda x: np.isclose(np.abs(x[0]), W)).all()
     centre = int(np.argmin(np.abs(basis.doflocs[0])))
     return FlowProblem(
         basis=basis,
-        stress=FlowStress(params, regularization),
+        stress=FlowStress(params, d.regularization),
         inertial_density=inertial_density(params),
         body_force=buoyant_density(params) * g,
         pressure=lambda y: np.full_like(y, pw),
@@ -152,7 +154,8 @@ def solve_column_steady(
     at or above mu2 (no steady state).
     """
     problem = column_problem(
-        params, half_width, wall_pressure, n_elements, order, grading, regularization, gravity
+        params, half_width, wall_pressure, Discretization(n_elements, order, grading, regularization),
+        gravity,
     )
     ratio = driving_ratio(params, half_width, wall_pressure, gravity)
     if ratio >= params.mu2:
@@ -165,13 +168,17 @@ def solve_column_steady(
     return _solution(params, problem, u, wall_pressure, gravity, its, plug)
 
 
-@dataclass(frozen=True)
-class ColumnTransient:
-    """A transient of the column: the time series and the final state."""
-
-    series: TimeSeries
-    final: ColumnSolution
-    time_unit: float  #: sqrt(W/g) [s]
+def flowing_state(
+    params: LawParameters, half_width: float, gravity: float = GRAVITY, number: float | None = None,
+) -> Callable[[np.ndarray], np.ndarray]:
+    """A flowing initial state of the column, a function of y [m]: a parabola whose wall shear
+    rate is ``number/t_s(P_w)`` (default x0) at the wall pressure of driving ratio 1/2."""
+    W = chk.positive_float("half_width", half_width)
+    x = params.x0 if number is None else chk.positive_float("number", number)
+    pw = wall_pressure_for_ratio(params, W, 0.5, gravity)
+    ts = float(model.short_time(params, pw, params.fluid_viscosity))
+    U = x * W / (2.0 * ts)
+    return lambda y: U * (1.0 - (y / W) ** 2)
 
 
 def solve_column_transient(
@@ -179,28 +186,23 @@ def solve_column_transient(
     half_width: float,
     wall_pressure: float,
     t_end: float,
-    dt: float,
-    scheme: str = "bdf2",
+    stepping: TimeStepping,
+    discretization: Discretization | None = None,
     initial: InitialState = "rest",
-    n_elements: int = 60,
-    order: int = 2,
-    grading: float = 1.0,
-    regularization: float = DEFAULT_REGULARIZATION,
     gravity: float = GRAVITY,
-    dt_max: float | None = None,
-    growth: float = 1.1,
     monitor: Monitor | None = None,
     newton_settings: NewtonSettings | None = None,
-) -> ColumnTransient:
-    """Time-dependent column flow from ``initial`` (default: rest) up to ``t_end`` [s]."""
-    problem = column_problem(
-        params, half_width, wall_pressure, n_elements, order, grading, regularization, gravity
-    )
+) -> Transient[ColumnSolution]:
+    """Time-dependent column flow from ``initial`` (default: rest) up to ``t_end`` [s].
+
+    ``discretization`` defaults to 60 uniform P2 elements.
+    """
+    discretization = Discretization(elements=60) if discretization is None else discretization
+    problem = column_problem(params, half_width, wall_pressure, discretization, gravity)
     u0 = initial_velocity(problem, initial)
-    series = integrate(
-        problem, u0, dt, t_end, scheme, dt_max, growth, monitor, newton_settings,
-        math.sqrt(gravity * half_width),
-    )
+    series = integrate(problem, u0, t_end, stepping, monitor, newton_settings,
+                       math.sqrt(gravity * half_width))
     final = _solution(params, problem, series.final_state, wall_pressure, gravity,
-                      int(series.newton_iterations.sum()), 1e3 * regularization, series.final_acceleration)
-    return ColumnTransient(series, final, math.sqrt(half_width / gravity))
+                      int(series.newton_iterations.sum()), 1e3 * discretization.regularization,
+                      series.final_acceleration)
+    return Transient(series, final, math.sqrt(half_width / gravity))

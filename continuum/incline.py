@@ -1,6 +1,6 @@
 """The inclined plane: a layer of depth h on a rough base at slope zeta, 1D across the depth.
 
-Model (DESIGN.md, "The continuum solvers"), z in [0, h] from the base::
+Model (docs/equations.md, section "Continuum model"), z in [0, h] from the base::
 
     rho_m du/dt = d tau/dz + rho_b g sin(zeta),   P(z) = rho_b g cos(zeta) (h - z)
     tau = mu(I or J, Wi) P sign(du/dz),   u(0) = 0,   tau(h) = 0
@@ -23,55 +23,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from constitutive import _checks as chk
 from constitutive.params import LawParameters
-from continuum import _checks as chk
 from continuum import mesh as meshes
 from continuum import steady
+from continuum.base import (
+    GRAVITY,
+    Discretization,
+    InitialState,
+    buoyant_density,
+    inertial_density,
+    initial_velocity,
+    profiles,
+)
 from continuum.newton import NewtonSettings
 from continuum.problem import FlowProblem, lagrange_basis
 from continuum.stress import DEFAULT_REGULARIZATION, FlowStress
-from continuum.transient import Monitor, TimeSeries, integrate
-
-#: Standard gravity [m/s^2].
-GRAVITY = 9.81
-
-
-def buoyant_density(params: LawParameters) -> float:
-    """``(rho_p - rho_f) phi`` [kg/m^3]: the density that drives and confines the layer."""
-    return (params.grain_density - params.fluid_density) * params.packing_fraction
-
-
-def inertial_density(params: LawParameters) -> float:
-    """``rho_p phi + rho_f (1 - phi)`` [kg/m^3]: grains plus entrained fluid."""
-    phi = params.packing_fraction
-    return params.grain_density * phi + params.fluid_density * (1.0 - phi)
-
-
-@dataclass(frozen=True)
-class Profiles:
-    """A state of a 1D flow sampled at the quadrature points (sorted), SI units."""
-
-    x: np.ndarray  #: coordinate [m] (z for the incline, y for the column)
-    u: np.ndarray  #: velocity [m/s]
-    shear_rate: np.ndarray  #: du/dx [1/s]
-    pressure: np.ndarray  #: P [Pa]
-    number: np.ndarray  #: the law's I (dry) or J (suspension) [-]
-    Wi: np.ndarray  #: Weissenberg number gdot/Gamma (inf when Gamma = 0) [-]
-    mu: np.ndarray  #: friction of the law at that state [-]
-
-
-def profiles(problem: FlowProblem, u: np.ndarray) -> Profiles:
-    """Sample a state of ``problem`` at its quadrature points."""
-    b = problem.basis
-    x = np.asarray(b.global_coordinates())[0].ravel()
-    field = b.interpolate(u)
-    vel = np.asarray(field).ravel()
-    g = field.grad[0].ravel()
-    P = problem.quadrature_pressure.ravel()
-    num, wi = problem.stress.numbers(g, P)
-    mu = problem.stress.friction(g, P)
-    order = np.argsort(x, kind="stable")
-    return Profiles(x[order], vel[order], g[order], P[order], num[order], wi[order], mu[order])
+from continuum.transient import Monitor, StepperState, TimeSeries, TimeStepping, Transient, integrate
 
 
 @dataclass(frozen=True)
@@ -119,41 +87,60 @@ class InclineSolution:
         return self.number
 
 
+def _pressure(confinement: float, h: float):
+    return lambda z: confinement * np.maximum(h - z, 0.0)
+
+
 def incline_problem(
     params: LawParameters,
     slope_deg: float,
     depth: float,
-    n_elements: int = 200,
-    order: int = 2,
-    grading: float | None = None,
-    regularization: float = DEFAULT_REGULARIZATION,
+    discretization: Discretization | None = None,
     gravity: float = GRAVITY,
 ) -> FlowProblem:
     """The :class:`~continuum.problem.FlowProblem` of the inclined layer.
 
-    ``grading`` is the exponent of the mesh refined toward the free surface (default
-    :func:`continuum.mesh.recommended_grading` of ``order``; 1 gives a uniform mesh).
+    The mesh is graded toward the free surface (``discretization.grading``, default
+    :func:`continuum.mesh.recommended_grading` of the order; 1 gives a uniform mesh). Any slope
+    in (-90, 90) deg is accepted here (a negative slope drives the layer the other way; 0 leaves
+    it undriven); change it later with :func:`with_slope`, which keeps the mesh and basis.
+    ``discretization`` defaults to 200 P2 elements.
     """
-    zeta = math.radians(chk.slope("slope_deg", slope_deg))
-    h = chk.positive("depth", depth)
-    g = chk.positive("gravity", gravity)
-    chk.positive("grain_diameter", params.grain_diameter)
-    k = chk.order(order)
-    beta = meshes.recommended_grading(k) if grading is None else grading
-    basis = lagrange_basis(meshes.interval(0.0, h, n_elements, beta, toward="end"), k)
-    rho_b = buoyant_density(params)
-    confinement = rho_b * g * math.cos(zeta)
+    chk.in_open_interval("slope_deg", slope_deg, -90.0, 90.0)
+    h = chk.positive_float("depth", depth)
+    g = chk.positive_float("gravity", gravity)
+    chk.positive_float("grain_diameter", params.grain_diameter)
+    d = Discretization(elements=200) if discretization is None else discretization
+    beta = meshes.recommended_grading(d.order) if d.grading is None else d.grading
+    basis = lagrange_basis(meshes.interval(0.0, h, d.elements, beta, toward="end"), d.order)
     base = basis.get_dofs(lambda x: np.isclose(x[0], 0.0)).all()
     surface = int(basis.get_dofs(lambda x: np.isclose(x[0], h)).all()[0])
+    zeta = math.radians(float(slope_deg))
+    rho_b = buoyant_density(params)
     return FlowProblem(
         basis=basis,
-        stress=FlowStress(params, regularization),
+        stress=FlowStress(params, d.regularization),
         inertial_density=inertial_density(params),
         body_force=rho_b * g * math.sin(zeta),
-        pressure=lambda z: confinement * np.maximum(h - z, 0.0),
+        pressure=_pressure(rho_b * g * math.cos(zeta), h),
         fixed=np.asarray(base),
         probe=surface,
         length=h,
+    )
+
+
+def with_slope(problem: FlowProblem, slope_deg: float, gravity: float = GRAVITY) -> FlowProblem:
+    """The incline ``problem`` tilted to ``slope_deg`` in (-90, 90) [deg], same mesh and basis.
+
+    Cheap (no new basis, mass matrix or sparsity pattern): meant to be called between time
+    steps when the slope is an input. Raises ``ValueError`` for a slope outside (-90, 90) or NaN.
+    """
+    chk.in_open_interval("slope_deg", slope_deg, -90.0, 90.0)
+    g = chk.positive_float("gravity", gravity)
+    zeta = math.radians(float(slope_deg))
+    rho_b = buoyant_density(problem.stress.params)
+    return problem.with_driving(
+        rho_b * g * math.sin(zeta), _pressure(rho_b * g * math.cos(zeta), problem.length)
     )
 
 
@@ -185,6 +172,16 @@ def _solution(
     )
 
 
+def _check_steady_slope(params: LawParameters, slope_deg: float) -> None:
+    chk.in_open_interval("slope_deg", slope_deg, 0.0, 90.0)
+    if math.tan(math.radians(slope_deg)) >= params.mu2:
+        raise ValueError(
+            f"slope_deg={slope_deg!r} is at or above delta_D={params.delta_D_deg:.4f} deg: "
+            "no steady state exists (the layer accelerates); run a transient "
+            "(solve_incline_transient, or --transient T on the command line)"
+        )
+
+
 def solve_incline_steady(
     params: LawParameters,
     slope_deg: float,
@@ -196,47 +193,25 @@ def solve_incline_steady(
     gravity: float = GRAVITY,
     newton_settings: NewtonSettings | None = None,
 ) -> InclineSolution:
-    """Steady flow of a layer of ``depth`` [m] at ``slope_deg`` [deg], by Newton.
+    """Steady flow of a layer of ``depth`` [m] at ``slope_deg`` in (0, 90) [deg], by Newton.
 
     Raises ``ValueError`` for bad input and when no steady state exists (``tan(zeta) >= mu2``:
     the layer accelerates), :class:`~continuum.newton.ConvergenceError` if Newton fails. Below
     ``delta_S`` a yield-stress law gives the regularized rest state (``I ~ delta``).
     """
-    problem = incline_problem(params, slope_deg, depth, n_elements, order, grading, regularization, gravity)
-    if math.tan(math.radians(slope_deg)) >= params.mu2:
-        raise ValueError(
-            f"slope_deg={slope_deg!r} is at or above delta_D={params.delta_D_deg:.4f} deg: "
-            "no steady state exists (the layer accelerates); run a transient "
-            "(solve_incline_transient, or --transient T on the command line)"
-        )
+    disc = _discretization(n_elements, order, grading, regularization)
+    _check_steady_slope(params, slope_deg)
+    problem = incline_problem(params, slope_deg, depth, disc, gravity)
     u, its = steady.solve_steady(problem, None, newton_settings, velocity_scale(depth, gravity))
     return _solution(params, slope_deg, problem, u, its)
 
 
-InitialState = str | Callable[[np.ndarray], np.ndarray] | np.ndarray
-
-
-def initial_velocity(problem: FlowProblem, initial: InitialState) -> np.ndarray:
-    """Dof vector of an initial state: ``"rest"``, a function of the coordinate [m], or dofs."""
-    if isinstance(initial, str):
-        if initial != "rest":
-            raise ValueError(f"initial must be 'rest', a function of z or a dof vector, got {initial!r}")
-        return np.zeros(problem.basis.N)
-    if callable(initial):
-        return np.asarray(initial(problem.basis.doflocs[0]), dtype=float)
-    u = np.asarray(initial, dtype=float)
-    if u.shape != (problem.basis.N,):
-        raise ValueError(f"initial must have {problem.basis.N} dofs, got shape {u.shape}")
-    return u
-
-
-@dataclass(frozen=True)
-class InclineTransient:
-    """A transient of the inclined layer: the time series and the final state."""
-
-    series: TimeSeries
-    final: InclineSolution
-    time_unit: float  #: sqrt(h/g) [s]
+def _discretization(n_elements, order, grading, regularization) -> Discretization:
+    """A :class:`Discretization` whose errors name the keyword arguments of the steady solvers."""
+    try:
+        return Discretization(n_elements, order, grading, regularization)
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("elements must", "n_elements must", 1)) from None
 
 
 def solve_incline_transient(
@@ -244,34 +219,68 @@ def solve_incline_transient(
     slope_deg: float,
     depth: float,
     t_end: float,
-    dt: float,
-    scheme: str = "bdf2",
+    stepping: TimeStepping,
+    discretization: Discretization | None = None,
     initial: InitialState = "rest",
-    n_elements: int = 50,
-    order: int = 2,
-    grading: float | None = None,
-    regularization: float = DEFAULT_REGULARIZATION,
     gravity: float = GRAVITY,
-    dt_max: float | None = None,
-    growth: float = 1.1,
     monitor: Monitor | None = None,
     newton_settings: NewtonSettings | None = None,
-) -> InclineTransient:
+) -> Transient[InclineSolution]:
     """Time-dependent flow of the layer from ``initial`` (default: rest) up to ``t_end`` [s].
 
-    ``dt`` [s] is the time step (the first one when ``dt_max`` lets it grow); ``scheme`` is
-    ``"bdf1"`` or ``"bdf2"``. Any slope in (0, 90) deg is allowed (above delta_D the layer
-    accelerates).
+    Any slope in (0, 90) deg is allowed (above delta_D the layer accelerates).
+    ``discretization`` defaults to 50 P2 elements.
     """
-    problem = incline_problem(params, slope_deg, depth, n_elements, order, grading, regularization, gravity)
+    chk.in_open_interval("slope_deg", slope_deg, 0.0, 90.0)
+    discretization = Discretization(elements=50) if discretization is None else discretization
+    problem = incline_problem(params, slope_deg, depth, discretization, gravity)
     u0 = initial_velocity(problem, initial)
-    series = integrate(
-        problem, u0, dt, t_end, scheme, dt_max, growth, monitor, newton_settings,
-        velocity_scale(depth, gravity),
-    )
+    series = integrate(problem, u0, t_end, stepping, monitor, newton_settings,
+                       velocity_scale(depth, gravity))
     final = _solution(params, slope_deg, problem, series.final_state, int(series.newton_iterations.sum()),
                       series.final_acceleration)
-    return InclineTransient(series, final, math.sqrt(depth / gravity))
+    return Transient(series, final, math.sqrt(depth / gravity))
+
+
+@dataclass(frozen=True)
+class LayerOutputs:
+    """What a co-simulation record of the incline needs from one state, SI units."""
+
+    surface_velocity: float  #: u(h) [m/s]
+    mean_velocity: float  #: depth average [m/s]
+    flux: float  #: int_0^h u dz [m^2/s per unit width]
+    basal_shear_stress: float  #: consistent reaction at the base, int f - rho_m du/dt [Pa]
+    max_inertial_number: float  #: largest I (or J, for a suspension) at the quadrature points [-]
+
+
+def outputs(problem: FlowProblem, state: StepperState) -> LayerOutputs:
+    """The :class:`LayerOutputs` of an incline ``problem`` in the stepper ``state``."""
+    u = np.asarray(state.u)
+    return LayerOutputs(
+        surface_velocity=float(u[problem.probe]),
+        mean_velocity=problem.mean(u),
+        flux=float(problem.weights @ u),
+        basal_shear_stress=problem.reaction(u, np.asarray(state.acceleration)),
+        max_inertial_number=problem.max_number(u),
+    )
+
+
+def flowing_state(
+    params: LawParameters, depth: float, gravity: float = GRAVITY, number: float | None = None,
+) -> Callable[[np.ndarray], np.ndarray]:
+    """A flowing initial state of the layer, a function of z [m]: the profile of ``x = number``.
+
+    ``number`` (I or J) defaults to x0, at every depth under the lithostatic pressure of a slope
+    of 30 deg: a Bagnold profile (dry), or its semi-Poiseuille analogue for J. Only the shape
+    and size of a flowing state matter where it is used (window runs, arrest), not its exactness.
+    """
+    h = chk.positive_float("depth", depth)
+    x = params.x0 if number is None else chk.positive_float("number", number)
+    c = buoyant_density(params) * gravity * math.cos(math.radians(30.0))
+    if params.law == "dry":
+        k = x * math.sqrt(c / params.grain_density) / params.grain_diameter
+        return lambda z: (2.0 / 3.0) * k * (h**1.5 - np.maximum(h - z, 0.0) ** 1.5)
+    return lambda z: x * c / params.fluid_viscosity * (h * z - 0.5 * z * z)
 
 
 def startup_time(series: TimeSeries, steady_velocity: float, fraction: float = 0.9) -> float:

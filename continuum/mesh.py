@@ -18,7 +18,7 @@ import math
 import numpy as np
 from skfem import MeshLine
 
-from continuum import _checks as chk
+from constitutive import _checks as chk
 
 
 def recommended_grading(order: int, alpha: float = 1.5) -> float:
@@ -28,7 +28,7 @@ def recommended_grading(order: int, alpha: float = 1.5) -> float:
     """
     if order not in (1, 2):
         raise ValueError(f"order must be 1 or 2, got {order!r}")
-    chk.positive("alpha", alpha)
+    chk.positive_float("alpha", alpha)
     return max(2.0, (order + 1) / alpha)
 
 
@@ -40,8 +40,8 @@ def interval(
     ``grading = 1`` is uniform; ``grading = beta > 1`` refines toward ``toward`` (``"end"``,
     ``"start"`` or ``"both"``) with the power law of the module docstring.
     """
-    chk.finite("start", start)
-    chk.finite("end", end)
+    float(chk.finite("start", start))
+    float(chk.finite("end", end))
     if not end > start:
         raise ValueError(f"end must exceed start, got start={start!r}, end={end!r}")
     if isinstance(n_elements, bool) or not isinstance(n_elements, (int, np.integer)) or n_elements < 1:

@@ -17,9 +17,9 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
+from constitutive.errors import ConvergenceError
 
-class ConvergenceError(RuntimeError):
-    """Newton did not converge (too many iterations, or the line search failed)."""
+__all__ = ["ConvergenceError", "NewtonReport", "NewtonSettings", "solve"]
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ A :class:`FlowProblem` knows nothing of slopes or walls: :mod:`continuum.incline
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -40,6 +41,20 @@ class FlowProblem:
     probe: int  #: dof whose velocity is reported (free surface, channel centre)
     length: float  #: extent of the domain [m] (for depth or width averages)
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    #: cache entries that do not depend on the driving (body force, pressure)
+    _GEOMETRIC = ("M", "free", "wts", "bstart", "bend")
+
+    def with_driving(
+        self, body_force: float, pressure: Callable[[np.ndarray], np.ndarray]
+    ) -> FlowProblem:
+        """The same mesh, basis and law under another driving (e.g. a new slope).
+
+        Keeps what does not depend on the driving (mass matrix, weights, dof sets), so that it is
+        cheap to call between time steps.
+        """
+        keep = {k: v for k, v in self._cache.items() if k in self._GEOMETRIC}
+        return dataclasses.replace(self, body_force=float(body_force), pressure=pressure, _cache=keep)
 
     # -- things assembled once --------------------------------------------------------------
     @property
@@ -95,6 +110,11 @@ class FlowProblem:
         """The stress tangent (:func:`continuum.forms.stress_tangent`) at velocity ``u``."""
         dtau = self.stress.tangent(self.shear_rate(u), self.quadrature_pressure)
         return forms.stress_tangent.assemble(self.basis, dtau=dtau).tocsr()
+
+    def jacobian(self, u: np.ndarray, mass_coefficient: float = 0.0) -> sp.csr_matrix:
+        """``mass_coefficient M + tangent(u)``: the Newton matrix of a time step (or a steady state)."""
+        K = self.tangent(u)
+        return K + self.mass * mass_coefficient if mass_coefficient else K
 
     def boundary_shear_rate(self, u: np.ndarray, at_start: bool) -> float:
         """``du/dx`` [1/s] at the first (``at_start``) or last mesh point, one-sided in its element."""

@@ -28,9 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from constitutive import _checks as chk
 from constitutive import model
 from constitutive.params import LawParameters
-from continuum import _checks as chk
 
 #: Default yield regularization: a dimensionless rate (I or J) of 1e-6.
 DEFAULT_REGULARIZATION = 1e-6
@@ -49,7 +49,7 @@ class FlowStress:
     fluid_viscosity: float | None = None
 
     def __post_init__(self) -> None:
-        chk.positive("regularization", self.regularization)
+        chk.positive_float("regularization", self.regularization)
         eta = self.viscosity
         if self.params.law == "suspension" and not eta > 0.0:
             raise ValueError(

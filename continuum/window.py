@@ -37,11 +37,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from constitutive import _checks as chk
 from constitutive.params import LawParameters
-from continuum import _checks as chk
 from continuum import column as col
 from continuum import incline as inc
-from continuum.transient import integrate
+from continuum.base import GRAVITY, Discretization, initial_velocity
+from continuum.transient import Record, TimeStepping, integrate
 
 OUTCOMES = ("arrested", "creeping", "steady", "accelerating")
 AT_REST = ("arrested", "creeping")
@@ -64,12 +65,12 @@ class WindowSettings:
     growth: float = 1.15  #: time-step growth factor
     t_end: float = 1e6  #: horizon [sqrt(L/g)]
     t_min: float = 20.0  #: earliest decision time [sqrt(L/g)]
-    gravity: float = inc.GRAVITY
+    gravity: float = GRAVITY
 
     def __post_init__(self) -> None:
-        chk.positive("geometry", self.geometry)
-        chk.positive("regularization", self.regularization)
-        chk.positive("arrest_fraction", self.arrest_fraction)
+        chk.positive_float("geometry", self.geometry)
+        chk.positive_float("regularization", self.regularization)
+        chk.positive_float("arrest_fraction", self.arrest_fraction)
         if not self.regularization < 0.1 * self.arrest_fraction:
             raise ValueError(
                 f"regularization must be below arrest_fraction/10, got {self.regularization!r} "
@@ -80,7 +81,7 @@ class WindowSettings:
                 f"need 0 < steady_rate < accelerating_rate < 1, got {self.steady_rate!r}, "
                 f"{self.accelerating_rate!r}"
             )
-        chk.positive("first_step", self.first_step)
+        chk.positive_float("first_step", self.first_step)
         if not self.t_end > self.t_min > 0.0:
             raise ValueError(f"need t_end > t_min > 0, got t_end={self.t_end!r}, t_min={self.t_min!r}")
         if not self.growth > 1.0:
@@ -101,6 +102,14 @@ class RunOutcome:
     max_number: float  #: largest I (or J) at decision
 
 
+def relative_rate(t: Sequence[float], mean_velocity: Sequence[float]) -> tuple[float, float]:
+    """``(a, r)`` of the last step: ``a = dU/dt`` [m/s^2] and ``r = a t/U`` of the mean velocity U."""
+    a = (mean_velocity[-1] - mean_velocity[-2]) / (t[-1] - t[-2])
+    U = mean_velocity[-1]
+    r = a * t[-1] / U if U > 0.0 else (0.0 if a <= 0.0 else math.inf)
+    return a, r
+
+
 class _Classifier:
     """The monitor of a window run: decides and records the outcome."""
 
@@ -111,27 +120,22 @@ class _Classifier:
         self.outcome = ""
         self.quiet = 0
 
-    def rates(self, record: dict) -> tuple[float, float]:
-        t, U = record["t"], record["mean"]
-        a = (U[-1] - U[-2]) / (t[-1] - t[-2])
-        r = a * t[-1] / U[-1] if U[-1] > 0.0 else (0.0 if a <= 0.0 else math.inf)
-        return a, r
-
-    def __call__(self, t: float, u: np.ndarray, record: dict) -> str | None:
-        a, r = self.rates(record)
+    def __call__(self, t: float, u: np.ndarray, record: Record) -> str | None:
+        a, r = relative_rate(record.t, record.mean_velocity)
         tt = t / self.unit
-        if self.yield_stress and record["xmax"][-1] < self.arrest and a <= 0.0 and tt > self.s.t_min:
+        x = record.max_number[-1]
+        if self.yield_stress and x < self.arrest and a <= 0.0 and tt > self.s.t_min:
             self.outcome = "arrested"
             return self.outcome
         self.quiet = self.quiet + 1 if abs(r) < self.s.steady_rate else 0
         if self.quiet >= 3 and tt > self.s.t_min:
-            self.outcome = self.at_rest_or_steady(u, record)
+            self.outcome = self.at_rest_or_steady(u, x)
             return self.outcome
         return None
 
-    def at_rest_or_steady(self, u: np.ndarray, record: dict) -> str:
-        """The class of a run that no longer accelerates."""
-        if self.yield_stress and record["xmax"][-1] < self.arrest:
+    def at_rest_or_steady(self, u: np.ndarray, max_number: float) -> str:
+        """The class of a run that no longer accelerates, at state ``u`` with largest I (or J)."""
+        if self.yield_stress and max_number < self.arrest:
             return "arrested"
         if not self.yield_stress and self.problem.max_friction(u) < self.mu1:
             return "creeping"
@@ -139,33 +143,29 @@ class _Classifier:
 
 
 def flowing_state(
-    params: LawParameters, kind: str, geometry: float, gravity: float = inc.GRAVITY,
+    params: LawParameters, kind: str, geometry: float, gravity: float = GRAVITY,
     number: float | None = None,
 ) -> Callable[[np.ndarray], np.ndarray]:
-    """A flowing initial state, a function of the coordinate [m]: the profile of ``x = number``.
-
-    ``number`` (I or J) defaults to x0.
-
-    Incline: ``x = x0`` at every depth under the lithostatic pressure of a slope of 30 deg (a
-    Bagnold profile, or its semi-Poiseuille analogue for J); column: a parabola whose wall shear
-    rate is ``x0/t_s(P_w)`` at the pressure of driving ratio 1/2. Only the shape and size of a
-    flowing state matter here, not its exactness.
-    """
-    rho_b = inc.buoyant_density(params)
-    eta = params.fluid_viscosity
-    x = params.x0 if number is None else chk.positive("number", number)
+    """A flowing initial state (:func:`continuum.incline.flowing_state` or
+    :func:`continuum.column.flowing_state`), a function of the coordinate [m]."""
     if kind == "incline":
-        h = geometry
-        c = rho_b * gravity * math.cos(math.radians(30.0))
-        if params.law == "dry":
-            k = x * math.sqrt(c / params.grain_density) / params.grain_diameter
-            return lambda z: (2.0 / 3.0) * k * (h**1.5 - np.maximum(h - z, 0.0) ** 1.5)
-        return lambda z: x * c / eta * (h * z - 0.5 * z * z)
-    W = geometry
-    pw = col.wall_pressure_for_ratio(params, W, 0.5, gravity)
-    ts = (params.grain_diameter * math.sqrt(params.grain_density / pw)) if params.law == "dry" else eta / pw
-    U = x * W / (2.0 * ts)
-    return lambda y: U * (1.0 - (y / W) ** 2)
+        return inc.flowing_state(params, geometry, gravity, number)
+    if kind == "column":
+        return col.flowing_state(params, geometry, gravity, number)
+    raise ValueError(f"kind must be 'incline' or 'column', got {kind!r}")
+
+
+def run_problem(params: LawParameters, kind: str, control: float, settings: WindowSettings):
+    """The flow problem of one window run (the mesh of ``settings``, delta = regularization x0)."""
+    L, g = settings.geometry, settings.gravity
+    delta = settings.regularization * params.x0
+    if kind == "incline":
+        n = 12 if settings.n_elements is None else settings.n_elements
+        disc = Discretization(n, settings.order, settings.grading, delta)
+        return inc.incline_problem(params, control, L, disc, g)
+    n = 24 if settings.n_elements is None else settings.n_elements
+    disc = Discretization(n, settings.order, 3.0 if settings.grading is None else settings.grading, delta)
+    return col.column_problem(params, L, col.wall_pressure_for_ratio(params, L, control, g), disc, g)
 
 
 def run_case(
@@ -178,31 +178,19 @@ def run_case(
         raise ValueError(f"initial must be 'rest' or 'flowing', got {initial!r}")
     L, g = settings.geometry, settings.gravity
     unit = math.sqrt(L / g)
-    delta = settings.regularization * params.x0
-    if kind == "incline":
-        n = 12 if settings.n_elements is None else settings.n_elements
-        problem = inc.incline_problem(params, control, L, n, settings.order, settings.grading, delta, g)
-    else:
-        n = 24 if settings.n_elements is None else settings.n_elements
-        beta = 3.0 if settings.grading is None else settings.grading
-        pw = col.wall_pressure_for_ratio(params, L, control, g)
-        problem = col.column_problem(params, L, pw, n, settings.order, beta, delta, g)
+    problem = run_problem(params, kind, control, settings)
     start = flowing_state(params, kind, L, g) if initial == "flowing" else "rest"
-    u0 = inc.initial_velocity(problem, start)
+    u0 = initial_velocity(problem, start)
     clf = _Classifier(problem, settings, unit, params)
-    series = integrate(
-        problem, u0, settings.first_step * unit, settings.t_end * unit, "bdf2",
-        dt_max=settings.t_end * unit, growth=settings.growth, monitor=clf,
-        velocity_scale=math.sqrt(g * L),
-    )
-    record = {"t": list(series.t), "mean": list(series.mean_velocity)}
-    a, r = clf.rates(record)
+    stepping = TimeStepping(settings.first_step * unit, "bdf2", settings.t_end * unit, settings.growth)
+    series = integrate(problem, u0, settings.t_end * unit, stepping, clf, None, math.sqrt(g * L))
+    a, r = relative_rate(series.t, series.mean_velocity)
     outcome = clf.outcome
     if not outcome:  # reached t_end undecided
         if a > 0.0 and r > settings.accelerating_rate:
             outcome = "accelerating"
         else:
-            outcome = clf.at_rest_or_steady(series.final_state, {"xmax": [series.max_number[-1]]})
+            outcome = clf.at_rest_or_steady(series.final_state, float(series.max_number[-1]))
     return RunOutcome(
         control=float(control), initial=initial, outcome=outcome, time=float(series.t[-1] / unit),
         mean_velocity=float(series.mean_velocity[-1]), rate=float(r), acceleration=float(a),
@@ -300,9 +288,9 @@ def _check_controls(kind: str, controls: Sequence[float]) -> np.ndarray:
         raise ValueError("control values must be strictly increasing")
     for v in c:
         if kind == "incline":
-            chk.slope("slope_deg", v)
+            chk.in_open_interval("slope_deg", v, 0.0, 90.0)
         else:
-            chk.positive("driving_ratio", v)
+            chk.positive_float("driving_ratio", v)
     return c
 
 

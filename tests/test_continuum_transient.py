@@ -9,9 +9,16 @@ import numpy as np
 import pytest
 
 from constitutive.params import GLASS_BEADS
-from continuum import arrest_time, solve_incline_steady, solve_incline_transient, startup_time
+from continuum import (
+    GRAVITY,
+    Discretization,
+    TimeStepping,
+    arrest_time,
+    solve_incline_steady,
+    solve_incline_transient,
+    startup_time,
+)
 from continuum.closed_forms import newtonian_creep_profile
-from continuum.incline import GRAVITY
 from continuum.window import WindowSettings, flowing_state, run_case
 
 H = 0.01
@@ -20,8 +27,8 @@ T = math.sqrt(H / GRAVITY)
 
 def _startup(dt, scheme, regularization=1e-6):
     steady = solve_incline_steady(GLASS_BEADS, 25.0, H, 24, 2, regularization=regularization)
-    tr = solve_incline_transient(GLASS_BEADS, 25.0, H, 60 * T, dt * T, scheme, n_elements=24,
-                                 regularization=regularization)
+    tr = solve_incline_transient(GLASS_BEADS, 25.0, H, 60 * T, TimeStepping(dt * T, scheme),
+                                 Discretization(24, regularization=regularization))
     return startup_time(tr.series, steady.surface_velocity) / T
 
 
@@ -45,7 +52,8 @@ def test_bdf2_is_second_order_and_bdf1_first_order_from_a_flowing_state():
     start = flowing_state(GLASS_BEADS, "incline", H)
 
     def surface(dt, scheme):
-        tr = solve_incline_transient(GLASS_BEADS, 25.0, H, 5 * T, dt * T, scheme, start, n_elements=16)
+        tr = solve_incline_transient(GLASS_BEADS, 25.0, H, 5 * T, TimeStepping(dt * T, scheme),
+                                     Discretization(16), start)
         return tr.final.surface_velocity
 
     ref = surface(0.005, "bdf2")
@@ -56,7 +64,8 @@ def test_bdf2_is_second_order_and_bdf1_first_order_from_a_flowing_state():
 
 def test_transient_reaches_the_steady_state_of_the_newton_solver():
     steady = solve_incline_steady(GLASS_BEADS, 25.0, H, 16, 2)
-    tr = solve_incline_transient(GLASS_BEADS, 25.0, H, 400 * T, 0.5 * T, n_elements=16, dt_max=20 * T)
+    tr = solve_incline_transient(GLASS_BEADS, 25.0, H, 400 * T, TimeStepping(0.5 * T, dt_max=20 * T),
+                                 Discretization(16))
     assert abs(tr.final.surface_velocity / steady.surface_velocity - 1.0) < 1e-6
     # momentum balance of the transient state: reaction = weight - inertia, to Newton tolerance
     assert abs(tr.final.basal_reaction / tr.final.weight_component - 1.0) < 1e-6
@@ -88,8 +97,9 @@ def test_above_delta_d_the_layer_accelerates_at_least_at_g_sin_minus_mu2_cos():
     bound = GRAVITY * (math.sin(zeta) - GLASS_BEADS.mu2 * math.cos(zeta))
     deficit = []
     for n in (48, 96):
-        tr = solve_incline_transient(GLASS_BEADS, 36.0, H, 1e4 * T, 0.05 * T, "bdf1", n_elements=n,
-                                     grading=1.0, dt_max=1e3 * T, growth=1.1)
+        tr = solve_incline_transient(GLASS_BEADS, 36.0, H, 1e4 * T,
+                                     TimeStepping(0.05 * T, "bdf1", dt_max=1e3 * T, growth=1.1),
+                                     Discretization(n, grading=1.0))
         a = np.diff(tr.series.mean_velocity) / np.diff(tr.series.t)
         deficit.append(max(0.0, 1.0 - a.min() / bound))
         assert a[-1] < 1.05 * bound
@@ -118,6 +128,7 @@ def test_with_gamma_it_creeps_below_delta_s_at_the_newtonian_rate():
     ({"scheme": "rk4"}, "scheme"), ({"initial": "moving"}, "initial"),
 ])
 def test_bad_transient_input_is_a_clear_error(kwargs, name):
-    args = {"params": GLASS_BEADS, "slope_deg": 25.0, "depth": H, "t_end": T, "dt": 0.1 * T, **kwargs}
+    args = {"t_end": T, "dt": 0.1 * T, "scheme": "bdf2", "initial": "rest", **kwargs}
     with pytest.raises(ValueError, match=name):
-        solve_incline_transient(**args)
+        stepping = TimeStepping(args["dt"], args["scheme"])
+        solve_incline_transient(GLASS_BEADS, 25.0, H, args["t_end"], stepping, initial=args["initial"])

@@ -82,8 +82,8 @@ def run_incline(args: argparse.Namespace) -> int:
     if args.transient is not None:
         unit = math.sqrt(args.depth / 9.81)
         tr = continuum.solve_incline_transient(
-            params, args.slope, args.depth, args.transient * unit, args.dt * unit,
-            n_elements=args.elements, order=args.order,
+            params, args.slope, args.depth, args.transient * unit, continuum.TimeStepping(args.dt * unit),
+            continuum.Discretization(args.elements, args.order),
         )
         sol = tr.final
         extra = {"t_end": float(tr.series.t[-1]), "time_unit": unit,

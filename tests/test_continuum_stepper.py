@@ -1,0 +1,96 @@
+"""The explicit-state stepper of the transients: advancing in pieces, rollback, serialization,
+a new slope without a new mesh, and the layer's outputs against the momentum balance."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from constitutive.params import GLASS_BEADS
+from continuum import GRAVITY, Discretization, Stepper, StepperState, TimeStepping
+from continuum import incline as inc
+from continuum.base import buoyant_density, initial_velocity
+from continuum.transient import integrate
+
+H = 0.01
+T = math.sqrt(H / GRAVITY)
+DISC = Discretization(12)
+
+
+def _stepper(slope=25.0, stepping=None):
+    problem = inc.incline_problem(GLASS_BEADS, slope, H, DISC)
+    stepping = TimeStepping(0.1 * T) if stepping is None else stepping
+    return Stepper(problem, stepping, velocity_scale=inc.velocity_scale(H))
+
+
+def test_advancing_in_pieces_gives_the_integrate_trajectory():
+    stepper = _stepper()
+    problem = stepper.problem
+    u0 = initial_velocity(problem, inc.flowing_state(GLASS_BEADS, H))
+    series = integrate(problem, u0, 3.0 * T, stepper.stepping, velocity_scale=inc.velocity_scale(H))
+    state = stepper.start(u0)
+    for k in range(1, 4):  # communication steps of 10 time steps each
+        state, report = stepper.advance(state, k * T)
+        assert state.t == k * T  # lands exactly
+        assert report.steps == 10
+    assert np.max(np.abs(state.u - series.final_state)) <= 1e-12 * np.max(np.abs(series.final_state))
+
+
+def test_a_step_that_does_not_fit_is_split_and_the_time_step_is_kept():
+    stepper = _stepper(stepping=TimeStepping(0.1 * T, dt_max=1.0 * T, growth=1.2))
+    state = stepper.start(np.zeros(stepper.problem.basis.N))
+    state, _ = stepper.advance(state, 0.15 * T)  # 0.1 + 0.05: no sliver below half a step
+    assert state.t == 0.15 * T
+    assert state.dt_prev >= 0.05 * T * (1 - 1e-12)
+    state, report = stepper.advance(state, 0.15 * T)
+    assert report.steps == 0
+
+
+def test_rollback_and_serialized_state_give_identical_continuations():
+    stepper = _stepper()
+    state, _ = stepper.advance(stepper.start(np.zeros(stepper.problem.basis.N)), 0.5 * T)
+    saved = state
+    blob = state.to_bytes()
+    a, _ = stepper.advance(state, 1.0 * T)
+    b, _ = stepper.advance(saved, 1.0 * T)  # the old state is untouched by the advance
+    fresh = _stepper()  # a new instance, as a restored co-simulation slave would have
+    c, _ = fresh.advance(StepperState.from_bytes(blob), 1.0 * T)
+    assert np.array_equal(a.u, b.u) and np.array_equal(a.u, c.u)
+    assert np.array_equal(a.acceleration, c.acceleration) and a.dt == c.dt and a.t == c.t
+    with pytest.raises(ValueError):
+        saved.u[0] = 1.0  # states are read-only
+    with pytest.raises(ValueError, match="StepperState"):
+        StepperState.from_bytes(b"{}")
+
+
+def test_with_slope_is_the_problem_at_the_new_slope():
+    problem = inc.incline_problem(GLASS_BEADS, 25.0, H, DISC)
+    _ = problem.mass, problem.load  # fill the cache
+    tilted = inc.with_slope(problem, 21.0)
+    fresh = inc.incline_problem(GLASS_BEADS, 21.0, H, DISC)
+    u = inc.flowing_state(GLASS_BEADS, H)(problem.basis.doflocs[0])
+    assert tilted.basis is problem.basis
+    assert np.allclose(tilted.load, fresh.load, rtol=1e-14, atol=0.0)
+    assert np.allclose(tilted.internal_force(u), fresh.internal_force(u), rtol=1e-14, atol=1e-14)
+    assert problem.load[problem.free].sum() > tilted.load[problem.free].sum()  # the original is intact
+    with pytest.raises(ValueError, match="slope_deg"):
+        inc.with_slope(problem, 90.0)
+    with pytest.raises(ValueError, match="slope_deg"):
+        inc.with_slope(problem, math.nan)
+
+
+def test_layer_outputs_obey_the_depth_integrated_momentum_balance():
+    # int_0^h rho_m du/dt dz = rho_b g sin(zeta) h - tau_b: the consistent basal reaction closes it
+    # exactly at every time level, accelerating or steady (here just after a start from rest).
+    stepper = _stepper(slope=25.0)
+    state, _ = stepper.advance(stepper.start(np.zeros(stepper.problem.basis.N)), 2.0 * T)
+    out = inc.outputs(stepper.problem, state)
+    problem = stepper.problem
+    inertia = float(problem.weights @ state.acceleration) * problem.inertial_density
+    weight = buoyant_density(GLASS_BEADS) * GRAVITY * math.sin(math.radians(25.0)) * H
+    assert out.basal_shear_stress == pytest.approx(weight - inertia, rel=1e-9)
+    assert out.flux == pytest.approx(out.mean_velocity * H, rel=1e-12)
+    assert 0.0 < out.mean_velocity < out.surface_velocity
+    assert out.max_inertial_number > 0.0
