@@ -6,8 +6,9 @@ explicit, serializable :class:`LayerState`; :meth:`Layer.advance` takes the laye
 state's time to a later time at a slope held over that interval (a master's zero-order hold of
 its input), with its own substeps:
 
-* each substep is one variable-step BDF2 step of :mod:`continuum.transient` (BDF1 for the very
-  first one), solved by the damped, checked Newton iteration of :mod:`continuum.newton`;
+* each substep is one variable-step BDF2 step of :class:`continuum.Stepper` (BDF1 for the very
+  first one), solved by the damped, checked Newton iteration of :mod:`continuum.newton` and
+  halved when Newton fails;
 * the substep size is chosen by a local-error controller, not by the master: the BDF2 solution
   is compared with the extrapolation of the previous levels (quadratic once three levels exist),
   whose difference estimates the local error ``C h^3 u'''``; a step whose error exceeds
@@ -18,8 +19,9 @@ its input), with its own substeps:
 * with ``fixed_substep > 0`` the controller is off: substeps of exactly that size, as
   :func:`continuum.solve_incline_transient` takes them (for comparisons with it).
 
-A change of slope costs two vector scalings: the pressure at the quadrature points scales with
-``cos(zeta)``, the body force with ``sin(zeta)``; basis, mass matrix and Dirichlet set are kept.
+A change of slope is :func:`continuum.incline.with_slope` (same basis, mass matrix and sparsity
+pattern). The state is a :class:`continuum.StepperState` plus the one older level the error
+estimate needs: a value, so that a rollback is keeping an old state.
 
 The flow state is decided from the layer's own record, instant by instant, with the classes and
 the tests of :mod:`continuum.window` (arrested, creeping, steady, accelerating). The window
@@ -54,45 +56,33 @@ from typing import Any
 
 import numpy as np
 
+from constitutive import _checks as chk
 from constitutive.params import LawParameters
+from continuum import ConvergenceError, Discretization, Stepper, StepperState, TimeStepping, steady
 from continuum import incline as inc
-from continuum import newton, steady
+from continuum.base import GRAVITY
 from continuum.problem import FlowProblem
 from continuum.stress import DEFAULT_REGULARIZATION
 
 #: Flow-state codes of the ``flow_state`` output, in code order.
 FLOW_STATES: tuple[str, ...] = ("arrested", "creeping", "steady", "accelerating")
 INITIAL_STATES: tuple[str, ...] = ("rest", "steady")
-#: Slope of the reference problem whose pressure and load are rescaled for every slope [deg].
-_REFERENCE_SLOPE = 45.0
-#: Largest ratio of two successive substeps (zero-stability of variable-step BDF2 needs < 1 + sqrt 2).
+#: Largest growth of the substep from one step to the next (Stepper caps the ratio at 2 too).
 _MAX_RATIO = 2.0
-#: Newton iterations counted for a failed solve (the iteration budget of NewtonSettings).
-_FAILED_SOLVE_COST = newton.NewtonSettings().max_iterations
-#: A substep may stretch by this fraction to land on the communication point (no sliver steps).
-_STRETCH = 0.1
-
-
-def _number(name: str, value: Any, low: float | None = None, strict: bool = True) -> float:
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if low is not None and (x <= low if strict else x < low):
-        raise ValueError(f"{name} must be {'>' if strict else '>='} {low!r}, got {value!r}")
-    return x
+#: Smallest substep the error control may ask for, as a fraction of max_substep.
+_MIN_FRACTION = 1e-9
 
 
 def check_slope(slope_deg: Any) -> float:
     """The slope [deg] as a float; ``ValueError`` naming it unless finite and in (-90, 90)."""
-    x = _number("slope", slope_deg)
-    if not -90.0 < x < 90.0:
-        raise ValueError(f"slope must lie in (-90, 90) deg, got {slope_deg!r}")
-    return x
+    if isinstance(slope_deg, bool) or not isinstance(slope_deg, (int, float, np.floating, np.integer)):
+        raise ValueError(f"slope must be a number, got {slope_deg!r}")
+    return float(chk.in_open_interval("slope", float(slope_deg), -90.0, 90.0))
+
+
+def _integer(name: str, value: Any, low: int, high: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
+        raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -110,27 +100,23 @@ class LayerSettings:
     regularization: float = DEFAULT_REGULARIZATION  #: delta of the yield regularization [-]
     arrest_fraction: float = 3e-4  #: I/x0 below which a yield-stress layer is arrested [-]
     runaway_ratio: float = 1.0  #: r above which a growing layer is accelerating [-]
-    gravity: float = inc.GRAVITY  #: [m/s^2]
+    gravity: float = GRAVITY  #: [m/s^2]
 
     def __post_init__(self) -> None:
-        _number("depth", self.depth, 0.0)
-        if isinstance(self.n_elements, bool) or not isinstance(self.n_elements, (int, np.integer)) \
-                or not 1 <= int(self.n_elements) <= 10_000:
-            raise ValueError(f"n_elements must be an integer in [1, 10000], got {self.n_elements!r}")
-        if isinstance(self.order, bool) or self.order not in (1, 2):
-            raise ValueError(f"order must be 1 or 2, got {self.order!r}")
-        tol = _number("tolerance", self.tolerance, 0.0)
-        if tol >= 0.1:
+        chk.positive_float("depth", self.depth)
+        _integer("n_elements", self.n_elements, 1, 10_000)
+        _integer("order", self.order, 1, 2)
+        if not chk.positive_float("tolerance", self.tolerance) < 0.1:
             raise ValueError(f"tolerance must be < 0.1, got {self.tolerance!r}")
-        _number("max_substep", self.max_substep, 0.0)
-        _number("first_substep", self.first_substep, 0.0)
-        _number("fixed_substep", self.fixed_substep, 0.0, strict=False)
+        chk.positive_float("max_substep", self.max_substep)
+        chk.positive_float("first_substep", self.first_substep)
+        chk.nonnegative_finite_float("fixed_substep", self.fixed_substep)
         if self.initial not in INITIAL_STATES:
             raise ValueError(f"initial must be one of {INITIAL_STATES}, got {self.initial!r}")
-        _number("regularization", self.regularization, 0.0)
-        _number("arrest_fraction", self.arrest_fraction, 0.0)
-        _number("runaway_ratio", self.runaway_ratio, 0.0)
-        _number("gravity", self.gravity, 0.0)
+        chk.positive_float("regularization", self.regularization)
+        chk.positive_float("arrest_fraction", self.arrest_fraction)
+        chk.positive_float("runaway_ratio", self.runaway_ratio)
+        chk.positive_float("gravity", self.gravity)
 
     @property
     def velocity_scale(self) -> float:
@@ -138,52 +124,69 @@ class LayerSettings:
         return inc.velocity_scale(self.depth, self.gravity)
 
     @property
-    def time_unit(self) -> float:
-        """``sqrt(h/g)`` [s]."""
-        return math.sqrt(self.depth / self.gravity)
+    def discretization(self) -> Discretization:
+        """The :class:`continuum.Discretization` of these settings."""
+        return Discretization(self.n_elements, self.order, None, self.regularization)
+
+    @property
+    def stepping(self) -> TimeStepping:
+        """The :class:`continuum.TimeStepping` of the substeps (its dt is the first substep)."""
+        if self.fixed_substep > 0.0:
+            return TimeStepping(self.fixed_substep)
+        return TimeStepping(min(self.first_substep, self.max_substep))
 
 
 @dataclass(frozen=True)
 class LayerState:
-    """Everything the layer's future depends on: a plain, JSON-serializable value.
+    """Everything the layer's future depends on: a value, with an exact JSON round trip.
 
-    ``levels`` are the velocity dof vectors of the last (up to three) accepted substeps, newest
-    first, ``steps`` the sizes of the substeps between them; ``next_substep`` the controller's
-    proposal.
+    ``stepper`` holds the last two velocity levels, the last substep, the controller's next
+    substep and du/dt; ``u_older``/``dt_older`` the level before ``stepper.u_prev`` and the substep
+    between them (None/0 until three levels exist); ``slope`` [deg] that of the last interval.
     """
 
-    time: float
-    slope: float  #: slope of the last interval [deg]
-    levels: tuple[tuple[float, ...], ...]
-    steps: tuple[float, ...]
-    next_substep: float
-    acceleration: tuple[float, ...]  #: du/dt of the last substep (dofs) [m/s^2]
+    stepper: StepperState
+    u_older: np.ndarray | None
+    dt_older: float
+    slope: float
     substeps: int = 0  #: accepted substeps so far
-    newton_iterations: int = 0  #: Newton iterations so far
+    newton_iterations: int = 0  #: Newton iterations so far, rejected substeps included
+
+    @property
+    def time(self) -> float:
+        """The layer's time [s] (0 at the initial state)."""
+        return self.stepper.t
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """The velocity dof vector [m/s] (read-only)."""
+        return self.stepper.u
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (floats round-trip exactly through ``json``)."""
-        return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
+        return {
+            "stepper": self.stepper.to_dict(),
+            "u_older": None if self.u_older is None else np.asarray(self.u_older).tolist(),
+            "dt_older": float(self.dt_older), "slope": float(self.slope),
+            "substeps": int(self.substeps), "newton_iterations": int(self.newton_iterations),
+        }
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> LayerState:
         """The state of :meth:`to_dict` (``ValueError`` if it is not one)."""
         try:
-            return cls(
-                time=float(data["time"]), slope=float(data["slope"]),
-                levels=tuple(tuple(float(x) for x in lv) for lv in data["levels"]),
-                steps=tuple(float(s) for s in data["steps"]), next_substep=float(data["next_substep"]),
-                acceleration=tuple(float(x) for x in data["acceleration"]),
-                substeps=int(data["substeps"]), newton_iterations=int(data["newton_iterations"]),
-            )
+            stepper = StepperState.from_dict(data["stepper"])
+            older = data["u_older"]
+            u_older = None if older is None else np.array(older, dtype=float)
+            state = cls(stepper, u_older, float(data["dt_older"]), check_slope(data["slope"]),
+                        int(data["substeps"]), int(data["newton_iterations"]))
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"not a layer state: {exc!r}") from None
-
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, tuple):
-        return [_plain(v) for v in value]
-    return value
+        if u_older is not None and u_older.shape != stepper.u.shape:
+            raise ValueError(f"not a layer state: u_older has shape {u_older.shape}, u {stepper.u.shape}")
+        if u_older is not None:
+            u_older.setflags(write=False)
+        return state
 
 
 @dataclass(frozen=True)
@@ -193,7 +196,7 @@ class LayerOutputs:
     surface_velocity: float  #: u(h) [m/s]
     mean_velocity: float  #: depth average [m/s]
     flux: float  #: int_0^h u dz [m^2/s]
-    basal_shear_stress: float  #: the law's stress at the base shear rate [Pa]
+    basal_shear_stress: float  #: consistent basal reaction, int f - rho_m du/dt [Pa]
     max_inertial_number: float  #: largest I (dry) or J (suspension) at the quadrature points [-]
     flow_state: int  #: index into :data:`FLOW_STATES`
     mean_acceleration: float  #: dU/dt [m/s^2]
@@ -202,46 +205,31 @@ class LayerOutputs:
 class Layer:
     """The inclined layer of ``params`` with ``settings``: problem, substep control, flow state."""
 
-    def __init__(self, params: LawParameters, settings: LayerSettings = LayerSettings()) -> None:
+    def __init__(self, params: LawParameters, settings: LayerSettings = LayerSettings(),
+                 start_slope: float = 25.0) -> None:
         self.params = params
         self.settings = settings
         s = settings
-        self._base = inc.incline_problem(params, _REFERENCE_SLOPE, s.depth, s.n_elements, s.order,
-                                         None, s.regularization, s.gravity)
-        base = self._base
-        zeta = math.radians(_REFERENCE_SLOPE)
-        self._unit_pressure = base.quadrature_pressure / math.cos(zeta)
-        self._unit_load = base.load / math.sin(zeta)
-        self._unit_force = base.body_force / math.sin(zeta)
-        self._unit_base_pressure = float(base.pressure(np.array([0.0]))[0]) / math.cos(zeta)
-        self._problems: dict[float, FlowProblem] = {}
-        self._free = base.free
-        self._fixed = base.fixed
-        self._load_norm_unit = float(np.linalg.norm(self._unit_load[self._free]))
+        self._stepper = Stepper(
+            inc.incline_problem(params, check_slope(start_slope), s.depth, s.discretization, s.gravity),
+            s.stepping, velocity_scale=s.velocity_scale,
+        )
+        self._slope = float(start_slope)
         self._arrest = s.arrest_fraction * params.x0
 
     # -- the problem at a slope -------------------------------------------------------------
-    def problem(self, slope_deg: float) -> FlowProblem:
-        """The incline problem at ``slope_deg``: the reference one with rescaled P and load."""
+    def stepper(self, slope_deg: float) -> Stepper:
+        """The stepper of the problem at ``slope_deg`` (the same mesh; ``ValueError`` if bad)."""
         slope_deg = check_slope(slope_deg)
-        found = self._problems.get(slope_deg)
-        if found is not None:
-            return found
-        zeta = math.radians(slope_deg)
-        c, s = math.cos(zeta), math.sin(zeta)
-        cache = {k: v for k, v in self._base._cache.items() if k not in ("P", "F")}
-        cache["P"] = c * self._unit_pressure
-        cache["F"] = s * self._unit_load
-        h = self.settings.depth
-        confinement = c * self._unit_base_pressure / h  # rho_b g cos(zeta)
-        problem = dataclasses.replace(
-            self._base, body_force=s * self._unit_force,
-            pressure=lambda z, k=confinement: k * np.maximum(h - z, 0.0), _cache=cache,
-        )
-        if len(self._problems) > 64:
-            self._problems.clear()
-        self._problems[slope_deg] = problem
-        return problem
+        if slope_deg != self._slope:
+            problem = inc.with_slope(self._stepper.problem, slope_deg, self.settings.gravity)
+            self._stepper = self._stepper.with_problem(problem)
+            self._slope = slope_deg
+        return self._stepper
+
+    def problem(self, slope_deg: float) -> FlowProblem:
+        """The incline problem at ``slope_deg``."""
+        return self.stepper(slope_deg).problem
 
     # -- states ----------------------------------------------------------------------------
     def initial_state(self, slope_deg: float) -> LayerState:
@@ -250,38 +238,31 @@ class Layer:
         Raises ``ValueError`` for a bad slope or a steady start at or above delta_D (no steady
         state exists there), :class:`continuum.ConvergenceError` if the steady solve fails.
         """
-        slope_deg = check_slope(slope_deg)
-        s = self.settings
-        n = self._base.basis.N
-        u = np.zeros(n)
-        if s.initial == "steady":
+        stepper = self.stepper(slope_deg)
+        u = np.zeros(stepper.problem.basis.N)
+        if self.settings.initial == "steady":
             if math.tan(math.radians(slope_deg)) >= self.params.mu2:
                 raise ValueError(
                     f"initial='steady' needs a slope below delta_D={self.params.delta_D_deg:.4f} deg, "
                     f"got slope={slope_deg!r} deg (no steady state exists; start from 'rest')"
                 )
             if slope_deg > 0.0:
-                u, _ = steady.solve_steady(self.problem(slope_deg), None, None, s.velocity_scale)
-        first = s.fixed_substep if s.fixed_substep > 0.0 else min(s.first_substep, s.max_substep)
-        return LayerState(
-            time=0.0, slope=slope_deg, levels=(tuple(u.tolist()),), steps=(), next_substep=first,
-            acceleration=tuple(np.zeros(n).tolist()),
-        )
+                u, _ = steady.solve_steady(stepper.problem, None, None, self.settings.velocity_scale)
+        return LayerState(stepper.start(u), None, 0.0, float(slope_deg))
 
     def outputs(self, state: LayerState) -> LayerOutputs:
         """The outputs of ``state``, its flow state included."""
         problem = self.problem(state.slope)
-        u = np.asarray(state.levels[0])
-        a = float(problem.weights @ np.asarray(state.acceleration)) / problem.length
-        base_rate = np.array([problem.boundary_shear_rate(u, at_start=True)])
-        p_base = np.array([math.cos(math.radians(state.slope)) * self._unit_base_pressure])
-        tau_b = float(problem.stress.stress(base_rate, p_base)[0])
-        resistance = float(problem.stress.tangent(base_rate, p_base)[0] * abs(base_rate[0]))
+        st = state.stepper
+        base = inc.outputs(problem, st)
+        a = problem.mean(np.asarray(st.acceleration))
+        p_base = np.asarray(problem.pressure(np.array([0.0])), dtype=float)
+        rate = np.array([problem.boundary_shear_rate(np.asarray(st.u), at_start=True)])
+        resistance = float(problem.stress.tangent(rate, p_base)[0] * abs(rate[0]))
         return LayerOutputs(
-            surface_velocity=float(u[problem.probe]), mean_velocity=problem.mean(u),
-            flux=float(problem.weights @ u), basal_shear_stress=tau_b,
-            max_inertial_number=problem.max_number(u),
-            flow_state=self._flow_state(problem, u, a, resistance), mean_acceleration=a,
+            surface_velocity=base.surface_velocity, mean_velocity=base.mean_velocity, flux=base.flux,
+            basal_shear_stress=base.basal_shear_stress, max_inertial_number=base.max_inertial_number,
+            flow_state=self._flow_state(problem, np.asarray(st.u), a, resistance), mean_acceleration=a,
         )
 
     def _flow_state(self, problem: FlowProblem, u: np.ndarray, a: float, resistance: float) -> int:
@@ -300,105 +281,63 @@ class Layer:
         """The state at ``t_end`` [s] with the slope held at ``slope_deg`` from ``state.time``.
 
         Raises ``ValueError`` for a bad slope or ``t_end < state.time``, and
-        :class:`continuum.ConvergenceError` if a substep fails even at the smallest step; the
-        given ``state`` is never modified (it is a value).
+        :class:`continuum.ConvergenceError` if a substep fails even after the halvings; the given
+        ``state`` is never modified (it is a value).
         """
-        slope_deg = check_slope(slope_deg)
-        t_end = _number("t_end", t_end)
+        stepper = self.stepper(slope_deg)
+        t_end = float(chk.finite("t_end", t_end))
         if t_end < state.time:
             raise ValueError(f"t_end must be >= the state's time {state.time!r}, got {t_end!r}")
-        problem = self.problem(slope_deg)
         s = self.settings
-        levels = [np.asarray(lv) for lv in state.levels]
-        steps = list(state.steps)
-        t = state.time
-        proposal = state.next_substep
-        accel = np.asarray(state.acceleration)
+        if s.fixed_substep > 0.0:
+            new, report = stepper.advance(state.stepper, t_end)
+            return LayerState(new, None, 0.0, float(slope_deg), state.substeps + report.steps,
+                              state.newton_iterations + report.newton_iterations)
+        st, u_older, dt_older = state.stepper, state.u_older, state.dt_older
         count, iterations = state.substeps, state.newton_iterations
-        scale = abs(math.sin(math.radians(slope_deg))) * self._load_norm_unit
-        while t_end - t > 1e-12 * max(1.0, abs(t_end)):
-            remaining = t_end - t
-            h = proposal if remaining > proposal * (1.0 + _STRETCH) else remaining
-            u_new, a_new, its, h, err = self._substep(problem, levels, steps, h, scale)
-            if s.fixed_substep <= 0.0 and err > 1.0 and h > 1e-9 * s.max_substep:
-                proposal = h * max(0.2, 0.9 * err ** (-1.0 / 3.0))
-                iterations += its
-                continue
-            t = t_end if h == remaining else t + h
-            steps = [h, *steps][:2]
-            levels = [u_new, *levels][:3]
-            accel = a_new
-            count += 1
+        while st.t < t_end:
+            trial, its, _ = stepper.step(st, t_end)
             iterations += its
-            if s.fixed_substep > 0.0:
-                proposal = s.fixed_substep
-            elif h == remaining and h < proposal:
-                proposal = proposal  # cut short by the communication point: keep the proposal
+            h = trial.dt_prev
+            err = self._error(st, u_older, dt_older, np.asarray(trial.u), h)
+            if err > 1.0 and h > _MIN_FRACTION * s.max_substep:
+                st = dataclasses.replace(st, dt=h * max(0.2, 0.9 * err ** (-1.0 / 3.0)))
+                continue
+            if trial.t == t_end and h < st.dt:
+                proposal = st.dt  # shortened only to land on the communication point
             else:
                 factor = _MAX_RATIO if err == 0.0 else min(_MAX_RATIO, max(0.2, 0.9 * err ** (-1.0 / 3.0)))
                 proposal = min(s.max_substep, h * factor)
-        return LayerState(
-            time=t, slope=slope_deg, levels=tuple(tuple(lv.tolist()) for lv in levels),
-            steps=tuple(steps), next_substep=proposal, acceleration=tuple(accel.tolist()),
-            substeps=count, newton_iterations=iterations,
-        )
+            u_older, dt_older = st.u_prev, st.dt_prev
+            st = dataclasses.replace(trial, dt=proposal)
+            count += 1
+        return LayerState(st, u_older, dt_older if u_older is not None else 0.0, float(slope_deg),
+                          count, iterations)
 
-    def _substep(
-        self, problem: FlowProblem, levels: list[np.ndarray], steps: list[float], h: float, scale: float,
-    ) -> tuple[np.ndarray, np.ndarray, int, float, float]:
-        """One BDF2 step of size ``h`` (halved on Newton failure): (u, du/dt, iterations, h, error)."""
-        s = self.settings
-        M, free = problem.mass, self._free
-        u = levels[0]
-        u_prev = levels[1] if len(levels) > 1 else None
-        dt_prev = steps[0] if steps else h
-        spent = 0
-        for _ in range(13):
-            if u_prev is not None:
-                w = h / dt_prev
-                c0, c1, c2 = (1 + 2 * w) / (1 + w), -(1 + w), w * w / (1 + w)
-            else:
-                c0, c1, c2 = 1.0, -1.0, 0.0
-            history = c1 * u + (c2 * u_prev if c2 else 0.0)
-            inertia_scale = scale + float(np.linalg.norm((M @ u)[free])) * c0 / h
+    def _error(self, st: StepperState, u_older: np.ndarray | None, dt_older: float,
+               u_new: np.ndarray, h: float) -> float:
+        """The local error of a substep from ``st`` relative to the tolerance (<= 1: accept).
 
-            def residual(v: np.ndarray, c0=c0, history=history, h=h) -> np.ndarray:
-                return M @ (c0 * v + history) / h + problem.internal_force(v) - problem.load
-
-            def jacobian(v: np.ndarray, c0=c0, h=h):
-                return M * (c0 / h) + problem.tangent(v)
-
-            guess = u.copy() if u_prev is None else u + (u - u_prev) * (h / dt_prev)
-            guess[self._fixed] = 0.0
-            try:
-                u_new, report = newton.solve(residual, jacobian, guess, free, inertia_scale,
-                                             s.velocity_scale)
-            except newton.ConvergenceError:
-                spent += _FAILED_SOLVE_COST
-                h *= 0.5
-                continue
-            accel = (c0 * u_new + history) / h
-            return u_new, accel, spent + report.iterations, h, self._error(levels, steps, u_new, h)
-        raise newton.ConvergenceError(
-            f"a substep of the layer failed even after 12 halvings (body force {problem.body_force!r} N/m^3)"
-        )
-
-    def _error(self, levels: list[np.ndarray], steps: list[float], u_new: np.ndarray, h: float) -> float:
-        """The local error of a substep relative to the tolerance (<= 1: accept)."""
-        s = self.settings
-        if s.fixed_substep > 0.0 or len(levels) < 2:
+        The BDF2 solution against the extrapolation of the previous levels: quadratic through
+        three levels (its difference estimates ``(1 + 9/2) LTE`` of BDF2 at uniform steps, hence
+        the factor 2/11), linear through two (one order lower: a conservative estimate).
+        """
+        if st.u_prev is None:
             return 0.0
-        u0, u1 = levels[0], levels[1]
-        h1 = steps[0]
-        if len(levels) >= 3:  # quadratic extrapolation through t_n, t_{n-1}, t_{n-2}
-            u2, h2 = levels[2], steps[1]
-            # Newton divided differences at t_n = 0, t_{n-1} = -h1, t_{n-2} = -h1 - h2
-            d1 = (u0 - u1) / h1
-            d2 = ((u0 - u1) / h1 - (u1 - u2) / h2) / (h1 + h2)
+        u0, u1, h1 = np.asarray(st.u), np.asarray(st.u_prev), st.dt_prev
+        d1 = (u0 - u1) / h1
+        if u_older is not None:
+            d2 = (d1 - (u1 - np.asarray(u_older)) / dt_older) / (h1 + dt_older)
             pred = u0 + d1 * h + d2 * h * (h + h1)
-            const = 2.0 / 11.0  # BDF2 error constant 2/9 over (1 + 2/9), uniform steps
-        else:  # linear extrapolation: the estimate is of one order lower, hence conservative
-            pred = u0 + (u0 - u1) * (h / h1)
+            const = 2.0 / 11.0
+        else:
+            pred = u0 + d1 * h
             const = 0.5
-        size = s.velocity_scale + float(np.max(np.abs(u_new)))
-        return const * float(np.max(np.abs(u_new - pred))) / (s.tolerance * size)
+        size = self.settings.velocity_scale + float(np.max(np.abs(u_new)))
+        return const * float(np.max(np.abs(u_new - pred))) / (self.settings.tolerance * size)
+
+
+__all__ = [
+    "FLOW_STATES", "INITIAL_STATES", "ConvergenceError", "Layer", "LayerOutputs", "LayerSettings",
+    "LayerState", "check_slope",
+]
