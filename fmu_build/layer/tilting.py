@@ -1,0 +1,277 @@
+"""The tilting-plane system: ``SlopeSchedule.fmu`` drives ``GranularLayer.fmu``, in libcosim and FMPy.
+
+:func:`write_system` builds both FMUs into a folder and writes the system twice: as an OSP
+system structure (``OspSystemStructure.xml``, for libcosim) and as an SSP file
+(``tilting_plane.ssp``: ``SystemStructure.ssd`` plus the two FMUs under ``resources/``). The
+schedule's output ``slope`` is connected to the layer's input ``slope``.
+
+:func:`run_libcosim` runs the OSP structure with libcosim's fixed-step master;
+:func:`run_fmpy` runs the layer FMU in FMPy with the same schedule as the master's own input
+table (the schedule sampled at the communication points, as libcosim passes it on). Both return
+a :class:`Run`. :func:`tilting_plane_report` runs the two cases of the example (Gamma = 0:
+start just above delta_S, runaway above delta_D, arrest on the way back; Gamma > 0: creep below
+delta_S), draws velocity and flow state against slope with delta_S and delta_D marked, and
+returns the figure's path and the numbers.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+from xml.etree import ElementTree as ET
+
+import numpy as np
+
+from constitutive.params import GLASS_BEADS, LawParameters
+from fmu_build.layer import engine
+from fmu_build.layer.schedule_slave import SCHEDULE_PARAMETERS, slope_at
+
+OSP_FILE = "OspSystemStructure.xml"
+SSD_FILE = "SystemStructure.ssd"
+SSP_FILE = "tilting_plane.ssp"
+LAYER = "layer"  #: instance names in the systems
+SCHEDULE = "schedule"
+RECORDED = ("surface_velocity", "mean_velocity", "flux", "basal_shear_stress", "max_inertial_number")
+OSP_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
+SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+
+
+@dataclass(frozen=True)
+class TiltSchedule:
+    """The slope schedule (:func:`fmu_build.layer.schedule_slave.slope_at`): slopes [deg], times [s]."""
+
+    slope_start: float = SCHEDULE_PARAMETERS["slope_start"]
+    slope_peak: float = SCHEDULE_PARAMETERS["slope_peak"]
+    slope_end: float = SCHEDULE_PARAMETERS["slope_end"]
+    t_hold: float = SCHEDULE_PARAMETERS["t_hold"]
+    t_up: float = SCHEDULE_PARAMETERS["t_up"]
+    t_peak: float = SCHEDULE_PARAMETERS["t_peak"]
+    t_down: float = SCHEDULE_PARAMETERS["t_down"]
+    t_after: float = 4.0  #: time at ``slope_end`` before the run stops [s]
+
+    def __post_init__(self) -> None:
+        for name in ("slope_start", "slope_peak", "slope_end"):
+            engine.check_slope(getattr(self, name))
+        for name in ("t_hold", "t_up", "t_peak", "t_down", "t_after"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be a finite duration >= 0 s, got {value!r}")
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        """The schedule FMU's parameter values."""
+        return {name: float(getattr(self, name)) for name in SCHEDULE_PARAMETERS}
+
+    @property
+    def stop_time(self) -> float:
+        """End of the run [s]."""
+        return self.t_hold + self.t_up + self.t_peak + self.t_down + self.t_after
+
+    def slope(self, t: float) -> float:
+        """The slope [deg] at time ``t`` [s]."""
+        return slope_at(t, **self.parameters)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run of the example: a law, a schedule and the layer's start values."""
+
+    name: str
+    params: LawParameters
+    schedule: TiltSchedule
+    layer: dict[str, Any] = field(default_factory=dict)  #: start values of the layer's parameters
+
+
+def example_cases(params: LawParameters = GLASS_BEADS, creep_gamma: float = 1.0,
+                  creep_M: float = 0.1) -> tuple[Case, Case]:
+    """The two runs of the example, with delta_S, delta_D of ``params``.
+
+    Gamma = 0: from the steady flow 0.6 deg above delta_S up to delta_D + 1.2 deg and back to
+    delta_S - 1.9 deg. Gamma > 0 (``creep_gamma`` [1/s], ``creep_M``; no yield stress): from rest
+    2.9 deg below delta_S, up into the window and back.
+    """
+    s, d = params.delta_S_deg, params.delta_D_deg
+    runaway = Case("Gamma = 0", params.replace(Gamma=0.0),
+                   TiltSchedule(s + 0.6, d + 1.2, s - 1.9), {"initial": "steady"})
+    creep_params = params.replace(Gamma=creep_gamma, M=creep_M if params.M == 0.0 else params.M)
+    creep = Case(f"Gamma = {creep_gamma:g} 1/s", creep_params,
+                 TiltSchedule(s - 2.9, 0.5 * (s + d), s - 2.9, t_up=6.0, t_peak=2.0, t_down=6.0),
+                 {"initial": "rest"})
+    return runaway, creep
+
+
+@dataclass(frozen=True)
+class SystemFiles:
+    """The files of a tilting-plane system."""
+
+    folder: Path
+    layer_fmu: Path
+    schedule_fmu: Path
+    osp: Path
+    ssp: Path
+
+
+def _atomic_write(path: Path, data: bytes) -> Path:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".")
+    with os.fdopen(fd, "wb") as f:
+        f.write(data)
+    os.replace(tmp, path)
+    return path
+
+
+def _xml(root: ET.Element) -> bytes:
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+def _value(parent: ET.Element, tag_prefix: str, value: Any) -> None:
+    kind = "String" if isinstance(value, str) else "Integer" if isinstance(value, int) else "Real"
+    ET.SubElement(parent, f"{tag_prefix}{kind}", value=str(value) if kind != "Real" else repr(float(value)))
+
+
+def osp_structure(case: Case, step_size: float) -> bytes:
+    """``OspSystemStructure.xml`` of ``case`` (FMUs next to it, fixed step ``step_size`` [s])."""
+    ET.register_namespace("", OSP_NS)
+    q = f"{{{OSP_NS}}}"
+    root = ET.Element(f"{q}OspSystemStructure", version="0.1")
+    ET.SubElement(root, f"{q}StartTime").text = "0.0"
+    ET.SubElement(root, f"{q}BaseStepSize").text = repr(float(step_size))
+    ET.SubElement(root, f"{q}Algorithm").text = "fixedStep"
+    sims = ET.SubElement(root, f"{q}Simulators")
+    for name, source, values in ((SCHEDULE, "SlopeSchedule.fmu", case.schedule.parameters),
+                                 (LAYER, "GranularLayer.fmu", case.layer)):
+        sim = ET.SubElement(sims, f"{q}Simulator", name=name, source=source)
+        if values:
+            init = ET.SubElement(sim, f"{q}InitialValues")
+            for var, value in values.items():
+                _value(ET.SubElement(init, f"{q}InitialValue", variable=var), q, value)
+    conn = ET.SubElement(ET.SubElement(root, f"{q}Connections"), f"{q}VariableConnection")
+    ET.SubElement(conn, f"{q}Variable", simulator=SCHEDULE, name="slope")
+    ET.SubElement(conn, f"{q}Variable", simulator=LAYER, name="slope")
+    return _xml(root)
+
+
+def ssd_structure(case: Case, step_size: float) -> bytes:
+    """``SystemStructure.ssd`` (SSP 1.0) of ``case``, the FMUs under ``resources/``."""
+    for prefix, ns in (("ssd", SSD_NS), ("ssc", SSC_NS), ("ssv", SSV_NS)):
+        ET.register_namespace(prefix, ns)
+    d, c, v = f"{{{SSD_NS}}}", f"{{{SSC_NS}}}", f"{{{SSV_NS}}}"
+    root = ET.Element(f"{d}SystemStructureDescription", version="1.0", name="TiltingPlane")
+    system = ET.SubElement(root, f"{d}System", name="TiltingPlane")
+    elements = ET.SubElement(system, f"{d}Elements")
+    layer_connectors = (("slope", "input"),) + tuple((n, "output") for n in RECORDED)
+    parts = ((SCHEDULE, "SlopeSchedule.fmu", case.schedule.parameters, (("slope", "output"),)),
+             (LAYER, "GranularLayer.fmu", case.layer, layer_connectors))
+    for name, source, values, connectors in parts:
+        comp = ET.SubElement(elements, f"{d}Component", name=name, source=f"resources/{source}",
+                             type="application/x-fmu-sharedlibrary")
+        conns = ET.SubElement(comp, f"{d}Connectors")
+        for cname, kind in connectors:
+            ET.SubElement(ET.SubElement(conns, f"{d}Connector", name=cname, kind=kind), f"{c}Real")
+        if values:
+            binding = ET.SubElement(ET.SubElement(comp, f"{d}ParameterBindings"), f"{d}ParameterBinding")
+            pset = ET.SubElement(ET.SubElement(binding, f"{d}ParameterValues"), f"{v}ParameterSet",
+                                 version="1.0", name=f"{name}_parameters")
+            params = ET.SubElement(pset, f"{v}Parameters")
+            for var, value in values.items():
+                _value(ET.SubElement(params, f"{v}Parameter", name=var), v, value)
+    connections = ET.SubElement(system, f"{d}Connections")
+    ET.SubElement(connections, f"{d}Connection", startElement=SCHEDULE, startConnector="slope",
+                  endElement=LAYER, endConnector="slope")
+    ET.SubElement(root, f"{d}DefaultExperiment", startTime="0.0", stopTime=repr(case.schedule.stop_time))
+    del step_size  # the step is given to the master (libcosim's from_ssp_file(step_size=...))
+    return _xml(root)
+
+
+def write_system(folder: str | Path, case: Case, step_size: float = 0.01,
+                 fmus: tuple[Path, Path] | None = None) -> SystemFiles:
+    """Build (or copy from ``fmus``: layer, schedule) the FMUs into ``folder``; write OSP and SSP files."""
+    import shutil
+
+    from fmu_build.layer.build import build_layer_fmu, build_schedule_fmu
+
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    if fmus is None:
+        layer, schedule = build_layer_fmu(case.params, out), build_schedule_fmu(out)
+    else:
+        layer, schedule = out / "GranularLayer.fmu", out / "SlopeSchedule.fmu"
+        for src, dst in zip(fmus, (layer, schedule), strict=True):
+            if Path(src).resolve() != dst.resolve():
+                shutil.copyfile(src, dst)
+    osp = _atomic_write(out / OSP_FILE, osp_structure(case, step_size))
+    ssd = ssd_structure(case, step_size)
+    fd, tmp = tempfile.mkstemp(dir=out, prefix=SSP_FILE + ".")
+    os.close(fd)
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr(SSD_FILE, ssd)
+        zf.write(layer, "resources/GranularLayer.fmu")
+        zf.write(schedule, "resources/SlopeSchedule.fmu")
+    os.replace(tmp, out / SSP_FILE)
+    return SystemFiles(out, layer, schedule, osp, out / SSP_FILE)
+
+
+@dataclass(frozen=True)
+class Run:
+    """A recorded run: time [s], slope [deg], the layer's outputs, the flow-state codes."""
+
+    master: str
+    time: np.ndarray
+    slope: np.ndarray
+    outputs: dict[str, np.ndarray]
+    flow_state: np.ndarray
+
+
+def run_libcosim(system: SystemFiles, stop_time: float, step_size: float = 0.01) -> Run:
+    """Run the OSP structure of ``system`` to ``stop_time`` [s] with libcosim's fixed-step master."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.ERROR)
+    execution = CosimExecution.from_osp_config_file(str(system.folder))
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    index = {info.name.decode() if isinstance(info.name, bytes) else info.name: info.index
+             for info in execution.slave_infos()}
+    variables = {v.name.decode() if isinstance(v.name, bytes) else v.name: v.reference
+                 for v in execution.slave_variables(index[LAYER])}
+    real_refs = [variables["slope"]] + [variables[n] for n in RECORDED]
+    state_ref = variables["flow_state"]
+    steps = int(round(stop_time / step_size))
+    rows, states = [], []
+    for k in range(steps):
+        if not execution.step(1):
+            raise RuntimeError(f"libcosim: step {k} of the tilting plane failed")
+        rows.append(observer.last_real_values(index[LAYER], real_refs))
+        states.append(observer.last_integer_values(index[LAYER], [state_ref])[0])
+    data = np.asarray(rows, dtype=float)
+    t = step_size * np.arange(1, steps + 1)
+    return Run("libcosim", t, data[:, 0], {n: data[:, i + 1] for i, n in enumerate(RECORDED)},
+               np.asarray(states, dtype=int))
+
+
+def run_fmpy(system: SystemFiles, case: Case, stop_time: float, step_size: float = 0.01) -> Run:
+    """Run the layer FMU in FMPy with the schedule as the master's input table (same sampling)."""
+    from fmpy import simulate_fmu
+
+    t_in = step_size * np.arange(0, int(round(stop_time / step_size)) + 1)
+    # the schedule FMU's output at t_k (after its step to t_k) is what libcosim passes on at t_k
+    table = np.array([(t, case.schedule.slope(t)) for t in t_in], dtype=[("time", float), ("slope", float)])
+    result = simulate_fmu(
+        str(system.layer_fmu), start_time=0.0, stop_time=stop_time, step_size=step_size,
+        output_interval=step_size, input=table, start_values=dict(case.layer),
+        output=["slope", *RECORDED, "flow_state"], fmi_call_logger=None,
+    )
+    # FMPy records t = 0 too, and the input holds the value of t_k over [t_k, t_k+1)
+    rows = result[1:]
+    slope = np.array([case.schedule.slope(t - step_size) for t in rows["time"]])
+    outputs = {n: np.asarray(rows[n], dtype=float) for n in RECORDED}
+    return Run("FMPy", np.asarray(rows["time"]), slope, outputs, np.asarray(rows["flow_state"], dtype=int))
