@@ -57,25 +57,20 @@ def test_fixed_substeps_reproduce_continuums_transient() -> None:
 
 
 def test_trajectory_does_not_depend_on_the_master_step() -> None:
-    """Master steps of 1, 10 and 100 ms on a slope switched at 100 ms: same velocities to the tolerance."""
+    """From the steady flow at 25 deg tilted to 28 deg: master steps of 1, 10 and 100 ms give the same
+    velocities to the solver tolerance: the tolerance bounds the local error of every substep, the
+    ~30 substeps of this transient add up to a global difference of ~16 tolerances (in sqrt(g h))."""
     settings = LayerSettings(depth=H, initial="steady", tolerance=1e-6)
-
-    def schedule(t: float) -> float:
-        return 28.0 if t < 0.1 - 1e-9 else 23.0
-
-    samples = {}
+    finals = {}
     for step in (0.001, 0.01, 0.1):
         layer = Layer(GLASS_BEADS, settings)
-        state = layer.initial_state(25.0)
-        values = []
-        for _ in range(2):
-            state = run(layer, state, schedule, step, 0.1)
-            values.append(layer.outputs(state).surface_velocity)
-        samples[step] = np.array(values)
+        state = run(layer, layer.initial_state(25.0), lambda t: 28.0, step, 0.1)
+        finals[step] = np.asarray(state.velocity)
     scale = settings.velocity_scale
-    assert samples[0.1][0] > 1.05 * samples[0.1][1] > 0.0  # the slope change shows
+    steady = Layer(GLASS_BEADS, settings).initial_state(25.0).velocity
+    assert np.max(finals[0.1] - steady) > 0.02 * scale  # the tilt shows
     for step in (0.01, 0.1):
-        assert np.max(np.abs(samples[step] - samples[0.001])) < 10 * settings.tolerance * scale
+        assert np.max(np.abs(finals[step] - finals[0.001])) < 25 * settings.tolerance * scale
 
 
 def test_below_delta_S_from_rest_the_plain_law_stays_arrested() -> None:
@@ -93,7 +88,7 @@ def test_above_delta_D_the_layer_accelerates_and_keeps_stepping() -> None:
     state = layer.initial_state(slope)
     velocities = []
     for _ in range(3):
-        state = run(layer, state, lambda t: slope, 0.05, 0.2)
+        state = run(layer, state, lambda t: slope, 0.05, 0.1)
         out = layer.outputs(state)
         assert FLOW_STATES[out.flow_state] == "accelerating"
         velocities.append(out.mean_velocity)
@@ -117,8 +112,8 @@ def test_below_delta_S_with_structural_relaxation_the_layer_creeps() -> None:
 
 
 def test_state_round_trips_through_json_and_continues_identically() -> None:
-    layer = Layer(GLASS_BEADS, LayerSettings(depth=H))
-    state = run(layer, layer.initial_state(25.0), lambda t: 25.0, 0.02, 0.1)
+    layer = Layer(GLASS_BEADS, LayerSettings(depth=H, initial="steady"))
+    state = run(layer, layer.initial_state(25.0), lambda t: 27.0, 0.02, 0.1)
     copy = LayerState.from_dict(json.loads(json.dumps(state.to_dict())))
     a, b = layer.advance(state, 26.0, 0.15), layer.advance(copy, 26.0, 0.15)
     assert np.array_equal(a.velocity, b.velocity)

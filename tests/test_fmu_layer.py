@@ -1,0 +1,234 @@
+"""GranularLayer.fmu in FMPy and libcosim: validation, continuum's transient, rollback, bad input, reset,
+independent instances, the tilting-plane system."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+
+from constitutive.params import GLASS_BEADS
+from continuum import Discretization, TimeStepping, solve_incline_transient
+from fmu_build.layer import build_layer_fmu, tilting, validate_layer
+from fmu_build.layer.build import build_schedule_fmu
+from fmu_build.layer.engine import FLOW_STATES, Layer, LayerSettings
+from fmu_build.layer.slave import OUTPUTS
+
+REAL_OUTPUTS = [n for n in OUTPUTS if n != "flow_state"]
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "tilting_plane"
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    out = tmp_path_factory.mktemp("layer_fmu")
+    return build_layer_fmu(GLASS_BEADS, out), build_schedule_fmu(out)
+
+
+@pytest.fixture(scope="module")
+def unzipped(fmus: tuple[Path, Path], tmp_path_factory: pytest.TempPathFactory) -> str:
+    return extract(str(fmus[0]), unzipdir=str(tmp_path_factory.mktemp("layer_unzipped")))
+
+
+class Instance:
+    """An FMPy instance of the layer FMU that keeps its log messages."""
+
+    def __init__(self, unzipdir: str, name: str = "layer", **start: float | int | str) -> None:
+        md = read_model_description(unzipdir)
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.messages: list[str] = []
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(_free)
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="GranularLayer",
+                             instanceName=name)
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        for key, value in start.items():
+            if isinstance(value, str):
+                self.fmu.setString([self.vr[key]], [value])
+            elif isinstance(value, int):
+                self.fmu.setInteger([self.vr[key]], [value])
+            else:
+                self.fmu.setReal([self.vr[key]], [value])
+        self.fmu.exitInitializationMode()
+        self.time = 0.0
+
+    def _log(self, env, instance, status, category, message) -> None:
+        self.messages.append(message.decode())
+
+    def outputs(self) -> dict[str, float]:
+        out = dict(zip(REAL_OUTPUTS, self.fmu.getReal([self.vr[n] for n in REAL_OUTPUTS]), strict=True))
+        out["flow_state"] = self.fmu.getInteger([self.vr["flow_state"]])[0]
+        return out
+
+    def step(self, h: float, slope: float | None = None) -> None:
+        if slope is not None:
+            self.fmu.setReal([self.vr["slope"]], [slope])
+        self.fmu.doStep(self.time, h)
+        self.time += h
+
+    def close(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def _calloc(num, size):
+    from fmpy import calloc
+
+    return calloc(num, size)
+
+
+def _free(ptr):
+    from fmpy import free
+
+    free(ptr)
+
+
+def test_fmpy_validation_is_clean(fmus: tuple[Path, Path]) -> None:
+    assert validate_layer(fmus[0]) == []
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(fmus[1])) == []
+
+
+def test_fmu_reproduces_continuums_transient_at_the_same_substeps(unzipped: str) -> None:
+    inst = Instance(unzipped, slope=27.0, fixed_substep=1e-3)
+    got = []
+    for _ in range(5):
+        inst.step(0.01)
+        got.append(inst.outputs()["surface_velocity"])
+    inst.close()
+    ref = solve_incline_transient(GLASS_BEADS, 27.0, 0.01, 0.05, TimeStepping(1e-3), Discretization(12))
+    want = ref.series.probe_velocity[10::10]
+    np.testing.assert_allclose(got, want, rtol=1e-8)
+
+
+def test_rollback_and_serialized_state_in_a_new_instance(unzipped: str) -> None:
+    inst = Instance(unzipped, slope=25.0, initial="steady")
+    for slope in (26.0, 27.0):
+        inst.step(0.02, slope)
+    saved = inst.fmu.getFMUstate()
+    blob = inst.fmu.serializeFMUstate(saved)
+    inst.step(0.02, slope=27.0)
+    first = inst.outputs()
+    inst.fmu.setFMUstate(saved)
+    inst.step(0.02, slope=27.0)
+    assert inst.outputs() == first
+    other = Instance(unzipped, "other", slope=10.0, depth=0.02)  # different state and parameters
+    other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(blob))
+    other.time = inst.time - 0.02
+    other.step(0.02, slope=27.0)
+    assert other.outputs() == first
+    inst.fmu.freeFMUstate(saved)
+    inst.close()
+    other.close()
+
+
+@pytest.mark.parametrize("bad", [float("nan"), 95.0])
+def test_a_bad_slope_discards_the_step_and_keeps_the_state(unzipped: str, bad: float) -> None:
+    inst = Instance(unzipped, slope=25.0, initial="steady")
+    twin = Instance(unzipped, "twin", slope=25.0, initial="steady")
+    inst.step(0.02, 27.0)
+    twin.step(0.02, 27.0)
+    before = inst.outputs()
+    with pytest.raises(FMICallException, match="discard"):
+        inst.step(0.02, slope=bad)
+    assert inst.outputs() == before
+    assert any("slope" in m and repr(bad) in m for m in inst.messages)
+    inst.time -= 0.02  # the discarded step did not advance the layer
+    inst.step(0.02, slope=26.0)
+    twin.step(0.02, slope=26.0)
+    assert inst.outputs() == twin.outputs()
+    inst.close()
+    twin.close()
+
+
+def test_reset_returns_to_the_state_after_instantiation(unzipped: str) -> None:
+    inst = Instance(unzipped, slope=25.0, initial="steady")
+    start = inst.outputs()
+    inst.step(0.05, 28.0)
+    first = inst.outputs()
+    assert first != start
+    inst.fmu.reset()
+    assert inst.fmu.getString([inst.vr["initial"]]) == [b"rest"]  # the start values again
+    inst.fmu.setupExperiment(startTime=0.0)
+    inst.fmu.enterInitializationMode()
+    inst.fmu.setString([inst.vr["initial"]], ["steady"])
+    inst.fmu.setReal([inst.vr["slope"]], [25.0])
+    inst.fmu.exitInitializationMode()
+    assert inst.outputs() == start
+    inst.time = 0.0
+    inst.step(0.05, 28.0)
+    assert inst.outputs() == first
+    inst.close()
+
+
+def test_a_fixed_parameter_is_refused_after_initialization(unzipped: str) -> None:
+    inst = Instance(unzipped, slope=25.0)
+    inst.fmu.setReal([inst.vr["depth"]], [0.05])
+    assert inst.fmu.getReal([inst.vr["depth"]]) == [0.01]
+    assert any("depth" in m and "fixed" in m for m in inst.messages)
+    inst.close()
+
+
+def test_two_instances_with_different_depths_are_independent(unzipped: str) -> None:
+    """Interleaved steps of a 1 cm and a 2 cm layer: each equals the engine run alone."""
+    a = Instance(unzipped, "a", slope=26.0, initial="steady")
+    b = Instance(unzipped, "b", slope=26.0, initial="steady", depth=0.02)
+    for _ in range(4):
+        a.step(0.02, 28.0)
+        b.step(0.02, 28.0)
+    for inst, depth in ((a, 0.01), (b, 0.02)):
+        layer = Layer(GLASS_BEADS, LayerSettings(depth=depth, initial="steady"))
+        state = layer.initial_state(26.0)
+        for k in range(4):
+            state = layer.advance(state, 28.0, 0.02 * (k + 1))
+        assert inst.outputs()["surface_velocity"] == layer.outputs(state).surface_velocity
+    assert a.outputs()["surface_velocity"] != b.outputs()["surface_velocity"]
+    a.close()
+    b.close()
+
+
+def test_flow_states_below_delta_S_and_above_delta_D(unzipped: str) -> None:
+    """From rest below delta_S (Gamma = 0) the layer stays arrested; tilted from a steady flow to above
+    delta_D it accelerates (the start from rest is the engine test's)."""
+    low = Instance(unzipped, "low", slope=GLASS_BEADS.delta_S_deg - 2.0)
+    high = Instance(unzipped, "high", slope=GLASS_BEADS.delta_D_deg - 1.0, initial="steady")
+    for _ in range(4):
+        low.step(0.05)
+        high.step(0.05, GLASS_BEADS.delta_D_deg + 3.0)
+    assert FLOW_STATES[low.outputs()["flow_state"]] == "arrested"
+    assert FLOW_STATES[high.outputs()["flow_state"]] == "accelerating"
+    low.close()
+    high.close()
+
+
+def test_libcosim_runs_the_tilting_plane_system_as_fmpy_does(fmus: tuple[Path, Path], tmp_path: Path) -> None:
+    pytest.importorskip("libcosimpy")
+    case = tilting.example_cases()[0]
+    system = tilting.write_system(tmp_path, case, fmus=fmus)
+    cosim = tilting.run_libcosim(system, 0.2)
+    fmpy_run = tilting.run_fmpy(system, case, 0.2)
+    np.testing.assert_allclose(cosim.time, fmpy_run.time)
+    np.testing.assert_array_equal(cosim.slope, fmpy_run.slope)
+    for name in tilting.RECORDED:
+        np.testing.assert_allclose(cosim.outputs[name], fmpy_run.outputs[name], rtol=1e-12, err_msg=name)
+    assert cosim.outputs["surface_velocity"][-1] > 0.0
+
+
+def test_the_committed_system_files_are_those_the_code_writes() -> None:
+    case = tilting.example_cases()[0]
+    assert (EXAMPLE / tilting.OSP_FILE).read_bytes() == tilting.osp_structure(case, 0.01)
+    assert (EXAMPLE / tilting.SSD_FILE).read_bytes() == tilting.ssd_structure(case, 0.01)
