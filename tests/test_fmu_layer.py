@@ -226,6 +226,8 @@ def test_libcosim_runs_the_tilting_plane_system_as_fmpy_does(fmus: tuple[Path, P
     for name in tilting.RECORDED:
         np.testing.assert_allclose(cosim.outputs[name], fmpy_run.outputs[name], rtol=1e-12, err_msg=name)
     assert cosim.outputs["surface_velocity"][-1] > 0.0
+    from_ssp = tilting.run_libcosim(system, 0.05, structure="ssp")
+    np.testing.assert_array_equal(from_ssp.outputs["surface_velocity"], cosim.outputs["surface_velocity"][:5])
 
 
 def test_the_committed_system_files_are_those_the_code_writes() -> None:

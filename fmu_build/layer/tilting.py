@@ -81,7 +81,8 @@ class TiltSchedule:
 
 @dataclass(frozen=True)
 class Case:
-    """One run of the example: a law, a schedule and the layer's start values."""
+    """One run of the example: a law, a schedule and the layer's start values (which set the law's
+    Gamma and M of ``params`` on an FMU built with the others)."""
 
     name: str
     params: LawParameters
@@ -99,11 +100,11 @@ def example_cases(params: LawParameters = GLASS_BEADS, creep_gamma: float = 1.0,
     """
     s, d = params.delta_S_deg, params.delta_D_deg
     runaway = Case("Gamma = 0", params.replace(Gamma=0.0),
-                   TiltSchedule(s + 0.6, d + 1.2, s - 1.9), {"initial": "steady"})
-    creep_params = params.replace(Gamma=creep_gamma, M=creep_M if params.M == 0.0 else params.M)
-    creep = Case(f"Gamma = {creep_gamma:g} 1/s", creep_params,
+                   TiltSchedule(s + 0.6, d + 1.2, s - 1.9), {"initial": "steady", "Gamma": 0.0})
+    M = creep_M if params.M == 0.0 else params.M
+    creep = Case(f"Gamma = {creep_gamma:g} 1/s, M = {M:g}", params.replace(Gamma=creep_gamma, M=M),
                  TiltSchedule(s - 2.9, 0.5 * (s + d), s - 2.9, t_up=6.0, t_peak=2.0, t_down=6.0),
-                 {"initial": "rest"})
+                 {"initial": "rest", "Gamma": float(creep_gamma), "M": float(M)})
     return runaway, creep
 
 
@@ -229,14 +230,23 @@ class Run:
     flow_state: np.ndarray
 
 
-def run_libcosim(system: SystemFiles, stop_time: float, step_size: float = 0.01) -> Run:
-    """Run the OSP structure of ``system`` to ``stop_time`` [s] with libcosim's fixed-step master."""
+def run_libcosim(system: SystemFiles, stop_time: float, step_size: float = 0.01,
+                 structure: str = "osp") -> Run:
+    """Run ``system`` to ``stop_time`` [s] with libcosim's fixed-step master.
+
+    ``structure``: ``"osp"`` (the OSP system structure) or ``"ssp"`` (the SSP file).
+    """
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
 
     log_output_level(CosimLogLevel.ERROR)
-    execution = CosimExecution.from_osp_config_file(str(system.folder))
+    if structure == "osp":
+        execution = CosimExecution.from_osp_config_file(str(system.folder))
+    elif structure == "ssp":
+        execution = CosimExecution.from_ssp_file(str(system.ssp), step_size=int(round(step_size * 1e9)))
+    else:
+        raise ValueError(f"structure must be 'osp' or 'ssp', got {structure!r}")
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
     index = {info.name.decode() if isinstance(info.name, bytes) else info.name: info.index
@@ -275,3 +285,100 @@ def run_fmpy(system: SystemFiles, case: Case, stop_time: float, step_size: float
     slope = np.array([case.schedule.slope(t - step_size) for t in rows["time"]])
     outputs = {n: np.asarray(rows[n], dtype=float) for n in RECORDED}
     return Run("FMPy", np.asarray(rows["time"]), slope, outputs, np.asarray(rows["flow_state"], dtype=int))
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """The runs of one case and what they show."""
+
+    case: Case
+    runs: tuple[Run, ...]  #: libcosim first, then FMPy (if run)
+    max_master_difference: float  #: largest |surface velocity| difference between the masters [m/s]
+    transitions: tuple[tuple[float, float, str, str], ...]  #: (time [s], slope [deg], from, to)
+
+
+def _transitions(run: Run) -> tuple[tuple[float, float, str, str], ...]:
+    codes = run.flow_state
+    changes = np.nonzero(np.diff(codes))[0] + 1
+    return tuple((float(run.time[i]), float(run.slope[i]), engine.FLOW_STATES[codes[i - 1]],
+                  engine.FLOW_STATES[codes[i]]) for i in changes)
+
+
+def run_case(case: Case, folder: str | Path, step_size: float = 0.01, fmpy: bool = True,
+             fmus: tuple[Path, Path] | None = None, stop_time: float | None = None) -> CaseResult:
+    """Write the system of ``case`` into ``folder``, run it in libcosim (and FMPy), compare the two."""
+    system = write_system(folder, case, step_size, fmus)
+    stop = case.schedule.stop_time if stop_time is None else stop_time
+    runs = [run_libcosim(system, stop, step_size)]
+    diff = 0.0
+    if fmpy:
+        runs.append(run_fmpy(system, case, stop, step_size))
+        a, b = (r.outputs["surface_velocity"] for r in runs)
+        diff = float(np.max(np.abs(a - b)))
+    return CaseResult(case, tuple(runs), diff, _transitions(runs[0]))
+
+
+def plot_tilting_plane(results: tuple[CaseResult, ...], params: LawParameters, path: str | Path) -> Path:
+    """Velocity and flow state against slope, per case, delta_S and delta_D marked."""
+    from constitutive.plotting import pyplot, save
+
+    plt = pyplot()
+    fig, axes = plt.subplots(2, len(results), figsize=(5.2 * len(results), 6.4), sharex="col",
+                             gridspec_kw={"height_ratios": [2.2, 1.0]}, squeeze=False)
+    for col, result in enumerate(results):
+        run = result.runs[0]
+        rising = np.gradient(run.slope) >= 0.0
+        top, bottom = axes[0, col], axes[1, col]
+        u = np.maximum(np.abs(run.outputs["surface_velocity"]), 1e-9)
+        for mask, style, label in ((rising, "-", "tilting up (and hold)"), (~rising, "--", "tilting back")):
+            top.semilogy(np.where(mask, run.slope, np.nan), np.where(mask, u, np.nan), style,
+                         color="C0" if style == "-" else "C3", label=f"surface velocity, {label}")
+        if len(result.runs) > 1:
+            other = result.runs[1]
+            top.semilogy(other.slope[::25], np.maximum(np.abs(other.outputs["surface_velocity"][::25]), 1e-9),
+                         "k.", ms=3, label="FMPy (every 25th step)")
+        for ax in (top, bottom):
+            ax.axvline(params.delta_S_deg, color="0.4", lw=1, ls=":")
+            ax.axvline(params.delta_D_deg, color="0.4", lw=1, ls="-.")
+        top.text(params.delta_S_deg, top.get_ylim()[1], r" $\delta_S$", va="top", fontsize=9)
+        top.text(params.delta_D_deg, top.get_ylim()[1], r" $\delta_D$", va="top", fontsize=9)
+        top.set_ylabel("surface velocity [m/s]")
+        top.set_title(f"{result.case.name} (libcosim)", fontsize=10)
+        top.legend(fontsize=7, loc="lower right")
+        bottom.plot(run.slope[rising], run.flow_state[rising] + 0.06, "o", color="C0", ms=2)
+        bottom.plot(run.slope[~rising], run.flow_state[~rising] - 0.06, "o", color="C3", ms=2)
+        bottom.set_yticks(range(len(engine.FLOW_STATES)), engine.FLOW_STATES, fontsize=8)
+        bottom.set_ylim(-0.5, len(engine.FLOW_STATES) - 0.5)
+        bottom.set_xlabel("slope [deg]")
+        bottom.set_ylabel("flow_state")
+    return save(fig, path)
+
+
+def tilting_plane_report(out_dir: str | Path, params: LawParameters = GLASS_BEADS, step_size: float = 0.01,
+                         fmpy: bool = True) -> tuple[Path, dict[str, Any]]:
+    """Run the example's two cases (:func:`example_cases`) and draw ``fig_tilting_plane.png``.
+
+    Returns the figure's path and the numbers: per case the flow-state transitions (time, slope,
+    from, to), the largest difference between libcosim and FMPy, the peak velocity; and
+    delta_S, delta_D of ``params``.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    from fmu_build.layer.build import build_layer_fmu, build_schedule_fmu
+
+    fmus = (build_layer_fmu(params, out), build_schedule_fmu(out))  # one build: the cases set Gamma, M
+    results = [run_case(case, out / f"tilting_plane_{i}", step_size, fmpy, fmus)
+               for i, case in enumerate(example_cases(params))]
+    figure = plot_tilting_plane(tuple(results), params, out / "fig_tilting_plane.png")
+    numbers: dict[str, Any] = {"delta_S_deg": params.delta_S_deg, "delta_D_deg": params.delta_D_deg,
+                               "step_size_s": step_size, "cases": {}}
+    for result in results:
+        run = result.runs[0]
+        numbers["cases"][result.case.name] = {
+            "transitions": [{"time_s": t, "slope_deg": s, "from": a, "to": b}
+                            for t, s, a, b in result.transitions],
+            "max_surface_velocity_m_s": float(np.max(run.outputs["surface_velocity"])),
+            "final_flow_state": engine.FLOW_STATES[int(run.flow_state[-1])],
+            "libcosim_vs_fmpy_max_difference_m_s": result.max_master_difference,
+        }
+    return figure, numbers
