@@ -92,6 +92,30 @@ def mu_I_Wi(I: ArrayLike, Wi: ArrayLike, mu1: float, mu2: float, I0: float, M: f
     return chk.scalar_or_array(m1 * _relaxation(wi, mm) + (m2 - m1) * _coupling(ii, i0))
 
 
+def mu_I_Wi_slope(
+    I: ArrayLike, Wi: ArrayLike, mu1: float, mu2: float, I0: float, M: float
+) -> tuple[Float, Float]:
+    """The partial derivatives of eqmu3, ``(d mu/d I at fixed Wi, d mu/d Wi at fixed I)``.
+
+    From ``mu = mu1/(1 + M/Wi) + (mu2 - mu1)/(1 + I0/I)``: ``d mu/d I = (mu2 - mu1) I0/(I + I0)^2``
+    (0 at ``I = inf``) and ``d mu/d Wi = mu1 M/(Wi + M)^2`` (0 for ``M = 0`` or ``Wi = inf``).
+    The same formula holds for eqReferee with (J, J0) in place of (I, I0). The Newton tangent of
+    the flow solvers (:mod:`continuum.stress`) is built from it.
+    """
+    ii = chk.nonnegative("I", I)
+    wi = chk.nonnegative("Wi", Wi)
+    m1 = chk.nonnegative_finite_float("mu1", mu1)
+    m2 = chk.nonnegative_finite_float("mu2", mu2)
+    if m2 < m1:
+        raise ValueError(f"mu2 must be >= mu1 (delta_D >= delta_S), got mu1={m1!r}, mu2={m2!r}")
+    i0 = chk.positive_float("I0", I0)
+    mm = chk.nonnegative_finite_float("M", M)
+    with np.errstate(invalid="ignore", over="ignore"):
+        d_i = (m2 - m1) * i0 / (ii + i0) ** 2  # -> 0 at I = inf
+        d_wi = np.zeros_like(wi) if mm == 0.0 else m1 * mm / (wi + mm) ** 2  # -> 0 at Wi = inf
+    return chk.scalar_or_array(d_i), chk.scalar_or_array(d_wi)
+
+
 def mu_J_Wi(J: ArrayLike, Wi: ArrayLike, mu1: float, mu2: float, J0: float, M: float) -> Float:
     """Three-time-scale friction of a granular suspension, eqReferee.
 

@@ -18,6 +18,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 from constitutive.errors import ConvergenceError
+from continuum.assembly import BandedSystem
 
 __all__ = ["ConvergenceError", "NewtonReport", "NewtonSettings", "solve"]
 
@@ -54,7 +55,7 @@ class NewtonReport:
 
 def solve(
     residual: Callable[[np.ndarray], np.ndarray],
-    jacobian: Callable[[np.ndarray], sp.spmatrix],
+    jacobian: Callable[[np.ndarray], sp.spmatrix | BandedSystem],
     u0: np.ndarray,
     free: np.ndarray,
     residual_scale: float,
@@ -63,7 +64,9 @@ def solve(
 ) -> tuple[np.ndarray, NewtonReport]:
     """Solve ``R(u) = 0`` on the ``free`` dofs from ``u0`` (the other dofs keep their values).
 
-    Raises :class:`ConvergenceError` when the iteration fails; returns ``(u, report)``.
+    ``jacobian(u)`` returns either a sparse matrix on all dofs or a
+    :class:`~continuum.assembly.BandedSystem` on the free dofs. Raises :class:`ConvergenceError`
+    when the iteration fails; returns ``(u, report)``.
     """
     u = np.array(u0, dtype=float)
     r = residual(u)[free]
@@ -75,8 +78,11 @@ def solve(
         step_tol = settings.step_rtol * max(u_scale, float(np.max(np.abs(u))) if u.size else 0.0)
         if not np.isfinite(norm):
             raise ConvergenceError(f"Newton: the residual is not finite at iteration {it - 1}")
-        K = jacobian(u)[free][:, free].tocsc()
-        du = spsolve(K, -r)
+        K = jacobian(u)
+        if hasattr(K, "solve"):  # a linear system on the free dofs (continuum.assembly)
+            du = K.solve(-r)
+        else:
+            du = spsolve(K[free][:, free].tocsc(), -r)
         if not np.all(np.isfinite(du)):
             raise ConvergenceError(f"Newton: singular Jacobian at iteration {it}")
         full_step = float(np.max(np.abs(du))) if du.size else 0.0

@@ -15,6 +15,7 @@ import scipy.sparse as sp
 from skfem import Basis, ElementLineP1, ElementLineP2, MeshLine
 
 from continuum import forms
+from continuum.assembly import Assembler, BandedSystem
 from continuum.stress import FlowStress
 
 
@@ -41,9 +42,12 @@ class FlowProblem:
     probe: int  #: dof whose velocity is reported (free surface, channel centre)
     length: float  #: extent of the domain [m] (for depth or width averages)
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
+    #: the last evaluated iterate and its (tau, dtau, x): Newton asks for the residual and the
+    #: Jacobian at the same iterate (not copied by dataclasses.replace: a new law starts empty)
+    _last: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     #: cache entries that do not depend on the driving (body force, pressure)
-    _GEOMETRIC = ("M", "free", "wts", "bstart", "bend")
+    _GEOMETRIC = ("M", "free", "wts", "bstart", "bend", "asm", "Mb")
 
     def with_driving(
         self, body_force: float, pressure: Callable[[np.ndarray], np.ndarray]
@@ -64,6 +68,27 @@ class FlowProblem:
             x = np.asarray(self.basis.global_coordinates())[0]
             self._cache["P"] = np.asarray(self.pressure(x), dtype=float)
         return self._cache["P"]
+
+    @property
+    def quadrature_short_time(self) -> np.ndarray:
+        """The law's short time t_s(P) at the quadrature points [s] (inf where P = 0)."""
+        if "ts" not in self._cache:
+            self._cache["ts"] = self.stress.short_time(self.quadrature_pressure)
+        return self._cache["ts"]
+
+    @property
+    def assembler(self) -> Assembler:
+        """The precomputed geometry of the stress terms (:mod:`continuum.assembly`)."""
+        if "asm" not in self._cache:
+            self._cache["asm"] = Assembler(self.basis, self.free)
+        return self._cache["asm"]
+
+    @property
+    def mass_bands(self) -> np.ndarray:
+        """The free-dof block of :attr:`mass` in band storage."""
+        if "Mb" not in self._cache:
+            self._cache["Mb"] = self.assembler.bands_of(self.mass)
+        return self._cache["Mb"]
 
     @property
     def mass(self) -> sp.csr_matrix:
@@ -97,24 +122,38 @@ class FlowProblem:
         return self._cache["wts"]
 
     # -- things assembled at every Newton iterate -------------------------------------------
+    # The forms of continuum.forms with the coefficient at the quadrature points, scattered by
+    # the precomputed assembler (equal to skfem's asm of the same forms to round-off).
     def shear_rate(self, u: np.ndarray) -> np.ndarray:
         """``du/dx`` at the quadrature points [1/s]."""
-        return self.basis.interpolate(u).grad[0]
+        return self.assembler.gradient(u)
+
+    def _evaluate(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(tau, dtau, x)`` at the quadrature points for the velocity ``u`` (cached once)."""
+        last = self._last
+        if last and np.array_equal(last[0], u):
+            return last[1]
+        out = self.stress.evaluate(self.shear_rate(u), self.quadrature_pressure,
+                                   self.quadrature_short_time)
+        last[:] = [np.array(u, dtype=float), out]
+        return out
 
     def internal_force(self, u: np.ndarray) -> np.ndarray:
         """The stress vector (:func:`continuum.forms.internal_stress`) at velocity ``u``."""
-        tau = self.stress.stress(self.shear_rate(u), self.quadrature_pressure)
-        return forms.internal_stress.assemble(self.basis, tau=tau)
+        return self.assembler.vector(self._evaluate(u)[0])
+
+    def _dtau(self, u: np.ndarray) -> np.ndarray:
+        return self._evaluate(u)[1]
 
     def tangent(self, u: np.ndarray) -> sp.csr_matrix:
         """The stress tangent (:func:`continuum.forms.stress_tangent`) at velocity ``u``."""
-        dtau = self.stress.tangent(self.shear_rate(u), self.quadrature_pressure)
-        return forms.stress_tangent.assemble(self.basis, dtau=dtau).tocsr()
+        return self.assembler.matrix(self._dtau(u))
 
-    def jacobian(self, u: np.ndarray, mass_coefficient: float = 0.0) -> sp.csr_matrix:
-        """``mass_coefficient M + tangent(u)``: the Newton matrix of a time step (or a steady state)."""
-        K = self.tangent(u)
-        return K + self.mass * mass_coefficient if mass_coefficient else K
+    def jacobian(self, u: np.ndarray, mass_coefficient: float = 0.0) -> BandedSystem:
+        """``mass_coefficient M + tangent(u)`` on the free dofs, banded: the Newton matrix of a
+        time step (or of a steady state, ``mass_coefficient = 0``)."""
+        extra = self.mass_bands * mass_coefficient if mass_coefficient else None
+        return self.assembler.banded(self._dtau(u), extra)
 
     def boundary_shear_rate(self, u: np.ndarray, at_start: bool) -> float:
         """``du/dx`` [1/s] at the first (``at_start``) or last mesh point, one-sided in its element."""
@@ -144,8 +183,7 @@ class FlowProblem:
 
     def max_number(self, u: np.ndarray) -> float:
         """The largest inertial (viscous) number of the state at the quadrature points."""
-        x, _ = self.stress.numbers(self.shear_rate(u), self.quadrature_pressure)
-        return float(np.max(x))
+        return float(np.max(self._evaluate(u)[2]))
 
     def max_friction(self, u: np.ndarray) -> float:
         """The largest friction coefficient of the law over the loaded part of the state.
@@ -158,5 +196,5 @@ class FlowProblem:
         """
         p = self.quadrature_pressure
         loaded = p >= 0.5 * np.max(p)
-        mu = self.stress.friction(self.shear_rate(u), p)
+        mu = self.stress.friction(self.shear_rate(u), p, self.quadrature_short_time)
         return float(np.max(mu[loaded]))

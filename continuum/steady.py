@@ -50,7 +50,7 @@ def solve_steady(
             return p.internal_force(v) - F
 
         u, report = newton.solve(
-            residual, stage.tangent, u, problem.free, scale, velocity_scale, settings
+            residual, stage.jacobian, u, problem.free, scale, velocity_scale, settings
         )
         total += report.iterations
     return u, total

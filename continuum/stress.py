@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from constitutive import _checks as chk
-from constitutive import model
+from constitutive import laws, model
 from constitutive.params import LawParameters
 
 #: Default yield regularization: a dimensionless rate (I or J) of 1e-6.
@@ -70,57 +70,97 @@ class FlowStress:
         """``t_s`` [s] with ``x = gdot t_s`` (I for dry grains, J for suspensions)."""
         return np.asarray(model.short_time(self.params, pressure, self.viscosity), dtype=float)
 
-    def numbers(self, shear_rate: np.ndarray, pressure: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(x, Wi)`` at ``|shear_rate|``: the law's I (or J) and the Weissenberg number."""
+    def numbers(
+        self, shear_rate: np.ndarray, pressure: np.ndarray, short_time: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(x, Wi)`` at ``|shear_rate|``: the law's I (or J) and the Weissenberg number.
+
+        ``short_time`` (:meth:`short_time` of ``pressure``) may be passed when it is known.
+        """
         g = np.abs(np.asarray(shear_rate, dtype=float))
+        ts = self.short_time(pressure) if short_time is None else short_time
         with np.errstate(invalid="ignore"):
-            x = np.where(g == 0.0, 0.0, g * self.short_time(pressure))
+            x = np.where(g == 0.0, 0.0, g * ts)
         gamma = self.params.Gamma
         wi = np.full_like(g, np.inf) if gamma == 0.0 else g / gamma
         return x, wi
 
-    def friction(self, shear_rate: np.ndarray, pressure: np.ndarray) -> np.ndarray:
+    def friction(
+        self, shear_rate: np.ndarray, pressure: np.ndarray, short_time: np.ndarray | None = None
+    ) -> np.ndarray:
         """The law's friction ``mu(x, Wi)`` at ``|shear_rate|`` (no regularization)."""
-        x, wi = self.numbers(shear_rate, pressure)
+        x, wi = self.numbers(shear_rate, pressure, short_time)
         return np.asarray(model.friction(self.params, x, wi), dtype=float)
 
-    def _friction_slope(self, shear_rate: np.ndarray, pressure: np.ndarray) -> np.ndarray:
-        """``d mu/d|gdot|`` [s] of eqmu3/eqReferee, differentiated term by term.
+    def _friction_slope(self, x: np.ndarray, wi: np.ndarray, ts: np.ndarray) -> np.ndarray:
+        """``d mu/d|gdot|`` [s] of eqmu3/eqReferee: ``(d mu/d x) t_s + (d mu/d Wi)/Gamma``.
 
-        ``mu = mu1 Wi/(Wi + M) + (mu2 - mu1) x/(x + x0)`` with ``x = |gdot| t_s``,
-        ``Wi = |gdot|/Gamma``: ``dmu/d|gdot| = mu1 M/(Gamma (Wi + M)^2) + (mu2 - mu1) x0 t_s/(x + x0)^2``.
+        The partial derivatives come from :func:`constitutive.laws.mu_I_Wi_slope` (the law's
+        formula in one place); ``x = |gdot| t_s``, ``Wi = |gdot|/Gamma``.
         """
         p = self.params
-        ts = self.short_time(pressure)
-        x, wi = self.numbers(shear_rate, pressure)
-        with np.errstate(invalid="ignore", over="ignore"):
-            rate = np.where(np.isinf(ts), 0.0, (p.mu2 - p.mu1) * p.x0 * ts / (x + p.x0) ** 2)
-        if p.Gamma > 0.0 and p.M > 0.0:
-            rate = rate + p.mu1 * p.M / (p.Gamma * (wi + p.M) ** 2)
+        d_x, d_wi = laws.mu_I_Wi_slope(x, wi, p.mu1, p.mu2, p.x0, p.M)
+        with np.errstate(invalid="ignore"):
+            rate = np.where(np.isinf(ts), 0.0, d_x * ts)
+        if p.Gamma > 0.0:
+            rate = rate + d_wi / p.Gamma
         return rate
 
-    def stress(self, shear_rate: np.ndarray, pressure: np.ndarray) -> np.ndarray:
-        """The signed shear stress ``tau`` [Pa] at ``shear_rate`` [1/s] and ``pressure`` [Pa]."""
-        g = np.asarray(shear_rate, dtype=float)
-        mu = self.friction(g, pressure)
-        if self.regularized:
-            xs = g * self.short_time(pressure)
-            with np.errstate(invalid="ignore"):
-                factor = np.where(np.isinf(xs), np.sign(xs), xs / np.hypot(xs, self.regularization))
-            return mu * pressure * factor
-        return mu * pressure * np.sign(g)
+    def evaluate(
+        self, shear_rate: np.ndarray, pressure: np.ndarray, short_time: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(tau, dtau/dgdot, x)`` in one pass: the stress [Pa], its tangent [Pa s] (>= 0) and
+        the law's I (or J) at ``shear_rate`` [1/s] and ``pressure`` [Pa].
 
-    def tangent(self, shear_rate: np.ndarray, pressure: np.ndarray) -> np.ndarray:
-        """``d tau/d gdot`` [Pa s], the tangent viscosity of :meth:`stress` (>= 0)."""
+        The Newton iteration needs the stress and its tangent at the same iterate: evaluating the
+        law once for both halves its cost. See the module docstring for the regularization.
+        ``short_time`` (:meth:`short_time` of ``pressure``) may be passed when it is known; where
+        it is infinite (``P = 0``) the stress is 0 and the tangent 0.
+        """
         g = np.asarray(shear_rate, dtype=float)
-        slope = self._friction_slope(g, pressure)
+        ts = self.short_time(pressure) if short_time is None else short_time
+        if not np.isfinite(ts).all():
+            return self._evaluate_guarded(g, pressure, ts)
+        p = self.params
+        a = np.abs(g)
+        x = a * ts
+        wi = a / p.Gamma if p.Gamma > 0.0 else np.full_like(a, np.inf)
+        mu = model.friction(p, x, wi)
+        d_x, d_wi = laws.mu_I_Wi_slope(x, wi, p.mu1, p.mu2, p.x0, p.M)
+        slope = d_x * ts + d_wi / p.Gamma if p.Gamma > 0.0 else d_x * ts
         if not self.regularized:
-            return pressure * slope
-        mu = self.friction(g, pressure)
-        ts = self.short_time(pressure)
-        xs = g * ts
+            return mu * pressure * np.sign(g), pressure * slope, x
         d = self.regularization
+        root = np.hypot(x, d)
+        tau = (mu * pressure / root) * (g * ts)
+        dtau = pressure * (slope * x + mu * ts * (d * d) / (root * root)) / root
+        return tau, dtau, x
+
+    def _evaluate_guarded(self, g: np.ndarray, pressure: np.ndarray, ts: np.ndarray):
+        """:meth:`evaluate` where some ``t_s`` are infinite (zero pressure)."""
+        x, wi = self.numbers(g, pressure, ts)
+        mu = np.asarray(model.friction(self.params, x, wi), dtype=float)
+        slope = self._friction_slope(x, wi, ts)
         with np.errstate(invalid="ignore", over="ignore"):
-            root = np.hypot(xs, d)
-            out = pressure * (slope * np.abs(xs) / root + mu * ts * d * d / root**3)
-        return np.where(np.isfinite(out), out, 0.0)
+            if self.regularized:
+                d = self.regularization
+                root = np.hypot(x, d)
+                ratio = np.where(np.isinf(x), 1.0, x / root)
+                tau = mu * pressure * ratio * np.sign(g)
+                dtau = pressure * (slope * ratio + mu * ts * d * d / root**3)
+            else:
+                tau, dtau = mu * pressure * np.sign(g), pressure * slope
+        tau = np.where(np.isfinite(ts), tau, 0.0)
+        return tau, np.where(np.isfinite(dtau) & np.isfinite(ts), dtau, 0.0), x
+
+    def stress(
+        self, shear_rate: np.ndarray, pressure: np.ndarray, short_time: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The signed shear stress ``tau`` [Pa] at ``shear_rate`` [1/s] and ``pressure`` [Pa]."""
+        return self.evaluate(shear_rate, pressure, short_time)[0]
+
+    def tangent(
+        self, shear_rate: np.ndarray, pressure: np.ndarray, short_time: np.ndarray | None = None
+    ) -> np.ndarray:
+        """``d tau/d gdot`` [Pa s], the tangent viscosity of :meth:`stress` (>= 0)."""
+        return self.evaluate(shear_rate, pressure, short_time)[1]

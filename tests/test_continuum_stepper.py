@@ -94,3 +94,42 @@ def test_layer_outputs_obey_the_depth_integrated_momentum_balance():
     assert out.flux == pytest.approx(out.mean_velocity * H, rel=1e-12)
     assert 0.0 < out.mean_velocity < out.surface_velocity
     assert out.max_inertial_number > 0.0
+
+
+@pytest.mark.parametrize("order, grading", [(1, 1.0), (2, None), (2, 3.0)])
+def test_fast_assembly_equals_scikit_fem_asm(order, grading):
+    # The precomputed scatter of continuum.assembly against skfem's asm of the same forms.
+    from continuum import forms
+
+    problem = inc.incline_problem(GLASS_BEADS.replace(Gamma=20.0, M=1.0), 25.0, H,
+                                  Discretization(9, order, grading))
+    b = problem.basis
+    u = inc.flowing_state(GLASS_BEADS, H)(b.doflocs[0])
+    g = b.interpolate(u).grad[0]
+    assert np.allclose(problem.shear_rate(u), g, rtol=1e-13, atol=1e-13 * np.abs(g).max())
+    P = problem.quadrature_pressure
+    tau, dtau = problem.stress.stress(g, P), problem.stress.tangent(g, P)
+    r_ref = forms.internal_stress.assemble(b, tau=tau)
+    K_ref = forms.stress_tangent.assemble(b, dtau=dtau).toarray()
+    assert np.max(np.abs(problem.internal_force(u) - r_ref)) <= 1e-13 * np.abs(r_ref).max()
+    assert np.max(np.abs(problem.tangent(u).toarray() - K_ref)) <= 1e-13 * np.abs(K_ref).max()
+    free = problem.free
+    c = 7.0
+    banded = problem.jacobian(u, c)
+    ref = (K_ref + c * problem.mass.toarray())[np.ix_(free, free)]
+    assert np.max(np.abs(banded.toarray() - ref)) <= 1e-13 * np.abs(ref).max()
+    rhs = np.linspace(1.0, 2.0, free.size)
+    assert np.allclose(banded.solve(rhs), np.linalg.solve(ref, rhs), rtol=1e-10, atol=0.0)
+
+
+def test_the_law_tangent_is_the_derivative_of_the_stress():
+    # mu_I_Wi_slope (constitutive.laws) against a central difference of the regularized stress.
+    from continuum.stress import FlowStress
+
+    for params in (GLASS_BEADS, GLASS_BEADS.replace(Gamma=20.0, M=1.0)):
+        s = FlowStress(params, 1e-3)
+        g = np.geomspace(1e-4, 1e3, 15)
+        P = np.full_like(g, 50.0)
+        h = 1e-6 * g
+        fd = (s.stress(g + h, P) - s.stress(g - h, P)) / (2 * h)
+        assert np.allclose(s.tangent(g, P), fd, rtol=1e-6)
