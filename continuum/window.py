@@ -24,14 +24,15 @@ classified from its own record, without using mu1 or mu2:
 Thresholds are found by bisection between neighbouring control values of different classes: the
 start threshold (from rest: at rest below, flowing above), the stop threshold (from a flowing
 state), and the acceleration thresholds (steady below, accelerating above) from both initial
-states. The runs are independent and go to an executor (a process pool by default).
+states. The runs are independent and go to an executor through
+:func:`constitutive.sweep.sweep_map` (a process pool by default).
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import functools
 import math
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -39,6 +40,7 @@ import numpy as np
 
 from constitutive import _checks as chk
 from constitutive.params import LawParameters
+from constitutive.sweep import default_workers, sweep_map
 from continuum import column as col
 from continuum import incline as inc
 from continuum.base import GRAVITY, Discretization, initial_velocity
@@ -273,11 +275,17 @@ _CRITERIA = {
 }
 
 
-def _run_all(params, kind, jobs, settings, executor) -> list[RunOutcome]:
-    if executor is None:
-        return [run_case(params, kind, c, ini, settings) for c, ini in jobs]
-    futures = [executor.submit(run_case, params, kind, c, ini, settings) for c, ini in jobs]
-    return [f.result() for f in futures]
+def _run_job(
+    params: LawParameters, kind: str, settings: WindowSettings, job: tuple[float, str]
+) -> RunOutcome:
+    """:func:`run_case` of one ``(control, initial)`` job (module level: picklable)."""
+    return run_case(params, kind, job[0], job[1], settings)
+
+
+def _run_all(params, kind, jobs, settings, executor: cf.Executor | None) -> list[RunOutcome]:
+    func = functools.partial(_run_job, params, kind, settings)
+    return sweep_map(func, jobs, executor="serial" if executor is None else executor,
+                     label=f"{kind} window")
 
 
 def _check_controls(kind: str, controls: Sequence[float]) -> np.ndarray:
@@ -306,17 +314,25 @@ def scan(
     """Classify runs at ``controls`` and bisect every threshold found to ``tolerance``.
 
     ``tolerance`` defaults to 0.01 deg (incline) or 2e-4 (column ratio); ``tolerance=0`` skips the
-    bisection. ``executor``: ``"process"`` (a process pool of ``workers``, default the CPU count,
-    made and closed here), ``None`` (serial), or any :class:`concurrent.futures.Executor`.
+    bisection. ``executor``: ``"process"`` (a process pool of ``workers``, default one per core,
+    made and closed here, shared by the scan and the bisection rounds), ``None`` or ``"serial"``
+    (in this process), or any :class:`concurrent.futures.Executor` (used as given). The runs go
+    through :func:`constitutive.sweep.sweep_map`.
     """
     c = _check_controls(kind, controls)
     tol = (0.01 if kind == "incline" else 2e-4) if tolerance is None else float(tolerance)
     if tol < 0:
         raise ValueError(f"tolerance must be >= 0, got {tolerance!r}")
+    if executor == "serial":
+        executor = None
     own = None
-    if executor == "process":
-        own = cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1)
+    if executor == "process":  # one pool for the scan and every bisection round
+        own = cf.ProcessPoolExecutor(max_workers=workers or default_workers())
         executor = own
+    elif executor is not None and not isinstance(executor, cf.Executor):
+        raise ValueError(
+            f"executor must be None, 'serial', 'process' or a concurrent.futures.Executor, got {executor!r}"
+        )
     try:
         jobs = [(v, ini) for v in c for ini in ("rest", "flowing")]
         runs = _run_all(params, kind, jobs, settings, executor)
@@ -339,8 +355,8 @@ def scan(
             for n, m, r in zip(active, mids, res, strict=True):
                 brackets[n][0 if r.outcome in _CRITERIA[n][1] else 1] = m
     finally:
-        if own is not None:
-            own.shutdown()
+        if own is not None:  # on Ctrl-C or an error: drop the queue, do not wait for it
+            own.shutdown(wait=True, cancel_futures=True)
     if kind == "incline":
         pred = {"S": params.delta_S_deg, "D": params.delta_D_deg}
     else:
