@@ -29,7 +29,8 @@ decides whether a run at a held slope still accelerates from the relative rate `
 of the mean velocity U since the start of the run; a co-simulated layer has no such start (its
 slope changes all the time), so the elapsed time is replaced by the layer's own relaxation time
 ``T = rho_m h/(d tau_b/dU)``, with the stiffness of the basal friction ``d tau_b/dU ~ (d tau/d
-gdot)_b gdot_b/U`` (the profile keeps its shape). The relative rate over that time,
+gdot)_b gdot_b/U`` (the profile keeps its shape; ``_b``: at the quadrature point nearest the
+base). The relative rate over that time,
 
     r = rho_m h (dU/dt) / ((d tau/d gdot)_b gdot_b),
 
@@ -216,6 +217,7 @@ class Layer:
         )
         self._slope = float(start_slope)
         self._arrest = s.arrest_fraction * params.x0
+        self._base_index: int | None = None
 
     # -- the problem at a slope -------------------------------------------------------------
     def stepper(self, slope_deg: float) -> Stepper:
@@ -256,14 +258,23 @@ class Layer:
         st = state.stepper
         base = inc.outputs(problem, st)
         a = problem.mean(np.asarray(st.acceleration))
-        p_base = np.asarray(problem.pressure(np.array([0.0])), dtype=float)
-        rate = np.array([problem.boundary_shear_rate(np.asarray(st.u), at_start=True)])
-        resistance = float(problem.stress.tangent(rate, p_base)[0] * abs(rate[0]))
+        # the friction's stiffness where the layer is most loaded: the quadrature point nearest the base
+        k = self._base_point(problem)
+        rate = np.asarray(problem.shear_rate(np.asarray(st.u))).ravel()[k:k + 1]
+        pressure = np.asarray(problem.quadrature_pressure).ravel()[k:k + 1]
+        resistance = float(problem.stress.tangent(rate, pressure)[0] * abs(rate[0]))
         return LayerOutputs(
             surface_velocity=base.surface_velocity, mean_velocity=base.mean_velocity, flux=base.flux,
             basal_shear_stress=base.basal_shear_stress, max_inertial_number=base.max_inertial_number,
             flow_state=self._flow_state(problem, np.asarray(st.u), a, resistance), mean_acceleration=a,
         )
+
+    def _base_point(self, problem: FlowProblem) -> int:
+        """Flat index of the quadrature point nearest the base (the same for every slope)."""
+        if self._base_index is None:
+            z = np.asarray(problem.basis.global_coordinates())[0].ravel()
+            self._base_index = int(np.argmin(z))
+        return self._base_index
 
     def _flow_state(self, problem: FlowProblem, u: np.ndarray, a: float, resistance: float) -> int:
         """The flow-state code (module docstring); ``resistance`` is ``(d tau/d gdot)_b |gdot_b|``."""
