@@ -214,6 +214,11 @@ def run_demo(settings: DemoSettings | None = None) -> Path:
 
     demo_flows.run(params, out, rep, reduced=s.reduced, log=log)
 
+    # 5. the layer FMU in a co-simulation (owned by fmu_build.layer) ----------------------------
+    from fmu_build.layer import tilting
+
+    tilting.add_to_report(params, out, rep, reduced=s.reduced, log=log)
+
     path = rep.write(out)
     log(f"wrote {path}")
     return path

@@ -91,19 +91,22 @@ class Case:
 
 
 def example_cases(params: LawParameters = GLASS_BEADS, creep_gamma: float = 1.0,
-                  creep_M: float = 0.1) -> tuple[Case, Case]:
+                  creep_M: float = 0.1, time_scale: float = 1.0) -> tuple[Case, Case]:
     """The two runs of the example, with delta_S, delta_D of ``params``.
 
     Gamma = 0: from the steady flow 0.6 deg above delta_S up to delta_D + 1.2 deg and back to
-    delta_S - 1.9 deg. Gamma > 0 (``creep_gamma`` [1/s], ``creep_M``; no yield stress): from rest
-    2.9 deg below delta_S, up into the window and back.
+    delta_S - 1.9 deg. Gamma > 0 (``creep_gamma`` [1/s], ``creep_M`` if ``params.M`` is 0; no yield
+    stress): from rest 2.9 deg below delta_S, up into the window and back. ``time_scale``
+    multiplies every duration (< 1: a quicker tilt, for smoke tests).
     """
     s, d = params.delta_S_deg, params.delta_D_deg
+    k = float(time_scale)
     runaway = Case("Gamma = 0", params.replace(Gamma=0.0),
-                   TiltSchedule(s + 0.6, d + 1.2, s - 1.9), {"initial": "steady", "Gamma": 0.0})
+                   TiltSchedule(s + 0.6, d + 1.2, s - 1.9, 2.0 * k, 8.0 * k, 3.0 * k, 8.0 * k, 4.0 * k),
+                   {"initial": "steady", "Gamma": 0.0})
     M = creep_M if params.M == 0.0 else params.M
     creep = Case(f"Gamma = {creep_gamma:g} 1/s, M = {M:g}", params.replace(Gamma=creep_gamma, M=M),
-                 TiltSchedule(s - 2.9, 0.5 * (s + d), s - 2.9, t_up=6.0, t_peak=2.0, t_down=6.0),
+                 TiltSchedule(s - 2.9, 0.5 * (s + d), s - 2.9, 2.0 * k, 6.0 * k, 2.0 * k, 6.0 * k, 4.0 * k),
                  {"initial": "rest", "Gamma": float(creep_gamma), "M": float(M)})
     return runaway, creep
 
@@ -355,7 +358,7 @@ def plot_tilting_plane(results: tuple[CaseResult, ...], params: LawParameters, p
 
 
 def tilting_plane_report(out_dir: str | Path, params: LawParameters = GLASS_BEADS, step_size: float = 0.01,
-                         fmpy: bool = True) -> tuple[Path, dict[str, Any]]:
+                         fmpy: bool = True, time_scale: float = 1.0) -> tuple[Path, dict[str, Any]]:
     """Run the example's two cases (:func:`example_cases`) and draw ``fig_tilting_plane.png``.
 
     Returns the figure's path and the numbers: per case the flow-state transitions (time, slope,
@@ -368,7 +371,7 @@ def tilting_plane_report(out_dir: str | Path, params: LawParameters = GLASS_BEAD
 
     fmus = (build_layer_fmu(params, out), build_schedule_fmu(out))  # one build: the cases set Gamma, M
     results = [run_case(case, out / f"tilting_plane_{i}", step_size, fmpy, fmus)
-               for i, case in enumerate(example_cases(params))]
+               for i, case in enumerate(example_cases(params, time_scale=time_scale))]
     figure = plot_tilting_plane(tuple(results), params, out / "fig_tilting_plane.png")
     numbers: dict[str, Any] = {"delta_S_deg": params.delta_S_deg, "delta_D_deg": params.delta_D_deg,
                                "step_size_s": step_size, "cases": {}}
@@ -382,3 +385,33 @@ def tilting_plane_report(out_dir: str | Path, params: LawParameters = GLASS_BEAD
             "libcosim_vs_fmpy_max_difference_m_s": result.max_master_difference,
         }
     return figure, numbers
+
+
+def add_to_report(params: LawParameters, out: Path, rep: Any, reduced: bool = False,
+                  log: Any = print) -> None:
+    """The main job's section on the co-simulated layer (``rep``: granular_rheology.report.Report).
+
+    ``reduced``: a four times quicker tilt, libcosim only (for tests).
+    """
+    log("co-simulating the tilting plane: GranularLayer.fmu and SlopeSchedule.fmu in libcosim"
+        + ("" if reduced else " and FMPy"))
+    figure, numbers = tilting_plane_report(out, params, fmpy=not reduced, time_scale=0.25 if reduced else 1.0)
+    lines = []
+    for name, case in numbers["cases"].items():
+        steps = ", ".join(f"{t['from']} -> {t['to']} at {t['slope_deg']:.2f} deg (t = {t['time_s']:.2f} s)"
+                          for t in case["transitions"]) or "no change"
+        lines.append(f"- {name}: {steps}; final state {case['final_flow_state']}.")
+        rep.number(f"tilting plane, {name}: peak surface velocity", case["max_surface_velocity_m_s"], "m/s",
+                   "measured", "GranularLayer.fmu in libcosim")
+        if not reduced:
+            rep.number(f"tilting plane, {name}: libcosim vs FMPy, max difference",
+                       case["libcosim_vs_fmpy_max_difference_m_s"], "m/s", "measured",
+                       "same FMU, two masters")
+    rep.section(
+        "The layer in a co-simulation",
+        f"`GranularLayer.fmu` (the continuum transient inside `fmi2DoStep`) driven by `SlopeSchedule.fmu` "
+        f"in libcosim ({numbers['step_size_s'] * 1e3:g} ms steps; the OSP system structure of "
+        f"`examples/tilting_plane`). delta_S = {numbers['delta_S_deg']:.2f} deg, delta_D = "
+        f"{numbers['delta_D_deg']:.2f} deg. Flow states, decided by the layer itself:\n\n" + "\n".join(lines),
+        [(figure.name, "surface velocity and flow state against slope on the tilting plane")],
+    )
