@@ -30,23 +30,25 @@ SLOPE = 25.0  # [deg]
 DEPTH = 0.01  # [m]
 
 
-def run_solver(t_end: float, step: float) -> tuple[float, float]:
-    """Seconds for the solver alone; and its final surface velocity."""
-    start = time.perf_counter()
+def run_solver(t_end: float, step: float) -> tuple[float, float, float]:
+    """Wall and CPU seconds for the solver alone; and its final surface velocity."""
+    start, cpu = time.perf_counter(), time.process_time()
     layer = Layer(GLASS_BEADS, LayerSettings(depth=DEPTH))
     state = layer.initial_state(SLOPE)
-    for k in range(int(round(t_end / step))):
-        state = layer.advance(state, SLOPE, (k + 1) * step)
+    for _ in range(int(round(t_end / step))):
+        state = layer.advance(state, SLOPE, state.time + step)  # as the FMU: its own clock
         out = layer.outputs(state)
-    return time.perf_counter() - start, out.surface_velocity
+    return time.perf_counter() - start, time.process_time() - cpu, out.surface_velocity
 
 
-def run_fmu(unzipdir: str, guid: str, vr: dict[str, int], t_end: float, step: float) -> tuple[float, float]:
-    """Seconds for the FMU in FMPy (instantiation included); and its final surface velocity."""
+def run_fmu(unzipdir: str, guid: str, vr: dict[str, int], t_end: float, step: float
+            ) -> tuple[float, float, float]:
+    """Wall and CPU seconds for the FMU in FMPy (instantiation included; pythonfmu runs the slave
+    in this process, so the CPU time counts it); and its final surface velocity."""
     from fmpy.fmi2 import FMU2Slave
 
     reals = [vr[n] for n in OUTPUTS if n != "flow_state"]
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     fmu = FMU2Slave(guid=guid, unzipDirectory=unzipdir, modelIdentifier="GranularLayer", instanceName="bench")
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
@@ -60,10 +62,10 @@ def run_fmu(unzipdir: str, guid: str, vr: dict[str, int], t_end: float, step: fl
         t += step
         values = fmu.getReal(reals)
         fmu.getInteger([vr["flow_state"]])
-    elapsed = time.perf_counter() - start
+    elapsed, used = time.perf_counter() - start, time.process_time() - cpu
     fmu.terminate()
     fmu.freeInstance()
-    return elapsed, values[0]
+    return elapsed, used, values[0]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -80,20 +82,22 @@ def main(argv: list[str] | None = None) -> int:
         vr = {v.name: v.valueReference for v in md.modelVariables}
         unzipdir = extract(str(fmu), unzipdir=str(Path(tmp) / "unzipped"))
         run_fmu(unzipdir, md.guid, vr, 0.05, args.step)  # warm-up: the FMU's first import
-        solver, fmu_times = [], []
+        solver, fmu_runs = [], []
         for _ in range(args.repeat):
-            s, u_solver = run_solver(args.t_end, args.step)
-            f, u_fmu = run_fmu(unzipdir, md.guid, vr, args.t_end, args.step)
-            solver.append(s)
-            fmu_times.append(f)
+            *times, u_solver = run_solver(args.t_end, args.step)
+            solver.append(times)
+            *times, u_fmu = run_fmu(unzipdir, md.guid, vr, args.t_end, args.step)
+            fmu_runs.append(times)
         if u_solver != u_fmu:
             raise SystemExit(f"the FMU and the solver differ: {u_fmu!r} != {u_solver!r} m/s")
-    best_s, best_f = min(solver), min(fmu_times)
     print(f"{args.t_end:g} s of flow, h = {DEPTH * 100:g} cm, {SLOPE:g} deg, {args.step * 1e3:g} ms steps, "
           f"best of {args.repeat}")
-    print(f"  solver alone : {best_s:8.3f} s wall  -> {args.t_end / best_s:6.1f}x real time")
-    print(f"  FMU in FMPy  : {best_f:8.3f} s wall  -> {args.t_end / best_f:6.1f}x real time")
-    print(f"  FMU overhead beyond the solver: {100.0 * (best_f / best_s - 1.0):+.1f} %")
+    for what, column in (("wall", 0), ("CPU", 1)):
+        best_s = min(r[column] for r in solver)
+        best_f = min(r[column] for r in fmu_runs)
+        print(f"  {what:4s}: solver {best_s:7.3f} s ({args.t_end / best_s:5.1f}x real time), FMU in FMPy "
+              f"{best_f:7.3f} s ({args.t_end / best_f:5.1f}x real time), FMU overhead "
+              f"{100.0 * (best_f / best_s - 1.0):+.1f} %")
     return 0
 
 
