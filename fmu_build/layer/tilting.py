@@ -358,8 +358,9 @@ def plot_tilting_plane(results: tuple[CaseResult, ...], params: LawParameters, p
 
 
 def tilting_plane_report(out_dir: str | Path, params: LawParameters = GLASS_BEADS, step_size: float = 0.01,
-                         fmpy: bool = True, time_scale: float = 1.0) -> tuple[Path, dict[str, Any]]:
-    """Run the example's two cases (:func:`example_cases`) and draw ``fig_tilting_plane.png``.
+                         fmpy: bool = True, time_scale: float = 1.0, cases: int = 2
+                         ) -> tuple[Path, dict[str, Any]]:
+    """Run the first ``cases`` cases of :func:`example_cases`; draw ``fig_tilting_plane.png``.
 
     Returns the figure's path and the numbers: per case the flow-state transitions (time, slope,
     from, to), the largest difference between libcosim and FMPy, the peak velocity; and
@@ -371,7 +372,7 @@ def tilting_plane_report(out_dir: str | Path, params: LawParameters = GLASS_BEAD
 
     fmus = (build_layer_fmu(params, out), build_schedule_fmu(out))  # one build: the cases set Gamma, M
     results = [run_case(case, out / f"tilting_plane_{i}", step_size, fmpy, fmus)
-               for i, case in enumerate(example_cases(params, time_scale=time_scale))]
+               for i, case in enumerate(example_cases(params, time_scale=time_scale)[:cases])]
     figure = plot_tilting_plane(tuple(results), params, out / "fig_tilting_plane.png")
     numbers: dict[str, Any] = {"delta_S_deg": params.delta_S_deg, "delta_D_deg": params.delta_D_deg,
                                "step_size_s": step_size, "cases": {}}
@@ -391,11 +392,12 @@ def add_to_report(params: LawParameters, out: Path, rep: Any, reduced: bool = Fa
                   log: Any = print) -> None:
     """The main job's section on the co-simulated layer (``rep``: granular_rheology.report.Report).
 
-    ``reduced``: a four times quicker tilt, libcosim only (for tests).
+    ``reduced``: the Gamma = 0 case only, a four times quicker tilt, libcosim only (for tests).
     """
     log("co-simulating the tilting plane: GranularLayer.fmu and SlopeSchedule.fmu in libcosim"
         + ("" if reduced else " and FMPy"))
-    figure, numbers = tilting_plane_report(out, params, fmpy=not reduced, time_scale=0.25 if reduced else 1.0)
+    figure, numbers = tilting_plane_report(out, params, fmpy=not reduced, time_scale=0.25 if reduced else 1.0,
+                                           cases=1 if reduced else 2)
     lines = []
     for name, case in numbers["cases"].items():
         steps = ", ".join(f"{t['from']} -> {t['to']} at {t['slope_deg']:.2f} deg (t = {t['time_s']:.2f} s)"
