@@ -14,6 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FIGURES = {
     "fig_phi_t.png", "fig1_flow_curves.png", "fig5_mu_Pe.png", "fig4_mu_I.png", "fig_fmu_ramp.png",
     "fig_incline_profile.png", "fig_window_incline.png", "fig_window_column.png",
+    "fig_tilting_plane.png",  # the layer FMU in a co-simulation (fmu_build.layer.tilting)
 }
 
 

@@ -31,6 +31,7 @@ Behaviour, in FMI terms:
 
 from __future__ import annotations
 
+import _imp
 import importlib.util
 import json
 import math
@@ -148,16 +149,24 @@ _ENGINE_CACHE: list[Engine] = []  # one per slave module (each build has its own
 
 
 def load_engine(resources: str | None) -> Engine:
-    """The engine and the law shipped in ``resources`` (the host's when None or absent)."""
-    if not _ENGINE_CACHE:
-        if resources and all(os.path.isdir(os.path.join(resources, p)) for p in PACKAGES):
-            _ENGINE_CACHE.append(_import_isolated(os.path.realpath(resources)))
-        else:
-            import constitutive.params
-            import fmu_build.layer.engine
+    """The engine and the law shipped in ``resources`` (the host's when None or absent).
 
-            _ENGINE_CACHE.append(Engine(fmu_build.layer.engine, constitutive.params))
-    return _ENGINE_CACHE[0]
+    Runs under the interpreter's global import lock: a master that instantiates FMUs from several
+    threads (libcosim) cannot see ``sys.modules`` while the host's packages are set aside.
+    """
+    _imp.acquire_lock()
+    try:
+        if not _ENGINE_CACHE:
+            if resources and all(os.path.isdir(os.path.join(resources, p)) for p in PACKAGES):
+                _ENGINE_CACHE.append(_import_isolated(os.path.realpath(resources)))
+            else:
+                import constitutive.params
+                import fmu_build.layer.engine
+
+                _ENGINE_CACHE.append(Engine(fmu_build.layer.engine, constitutive.params))
+        return _ENGINE_CACHE[0]
+    finally:
+        _imp.release_lock()
 
 
 def _import_isolated(resources: str) -> Engine:
