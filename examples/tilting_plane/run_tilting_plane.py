@@ -7,6 +7,11 @@ with delta_S and delta_D marked (fig_tilting_plane.png). Usage::
 
     python examples/tilting_plane/run_tilting_plane.py [--params FILE] [--out DIR] [--no-fmpy]
 
+The committed OspSystemStructure.xml and SystemStructure.ssd are those of case 1 (the code writes
+them, a test keeps them equal); after a run, the FMUs lie next to them, so that the OSP structure
+can be given to any libcosim front end (``cosim run .``), and tilting_plane_0/ and
+tilting_plane_1/ hold each case's system with its .ssp file.
+
 Case 1, Gamma = 0: from the steady flow just above delta_S the plane tilts past delta_D (the layer
 runs away: flow_state 'accelerating') and back below delta_S (it stops: 'arrested'). Case 2,
 Gamma > 0 (no yield stress): from rest below delta_S the layer creeps, flows in the window and
