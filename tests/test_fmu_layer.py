@@ -155,6 +155,22 @@ def test_a_bad_slope_discards_the_step_and_keeps_the_state(unzipped: str, bad: f
     twin.close()
 
 
+def test_a_bad_start_slope_or_parameter_discards_steps_with_a_message(unzipped: str) -> None:
+    bad_slope = Instance(unzipped, "bad_slope", slope=95.0)
+    with pytest.raises(FMICallException, match="discard"):
+        bad_slope.step(0.01)
+    assert any("slope" in m and "95.0" in m for m in bad_slope.messages)
+    bad_slope.time = 0.0
+    bad_slope.step(0.01, 25.0)  # a good slope: the initial state is made, the layer steps
+    assert bad_slope.outputs()["surface_velocity"] > 0.0
+    bad_depth = Instance(unzipped, "bad_depth", depth=-1.0)
+    with pytest.raises(FMICallException, match="discard"):
+        bad_depth.step(0.01)
+    assert any("depth" in m and "-1.0" in m for m in bad_depth.messages)
+    bad_slope.close()
+    bad_depth.close()
+
+
 def test_reset_returns_to_the_state_after_instantiation(unzipped: str) -> None:
     inst = Instance(unzipped, slope=25.0, initial="steady")
     start = inst.outputs()

@@ -347,7 +347,8 @@ class GranularLayer(Fmi2Slave):
     def exit_initialization_mode(self) -> None:
         self._error = self._initialize()
         if self._error:
-            self.log(self._error + "; every fmi2DoStep will be discarded", fmi.Fmi2Status.error)
+            self.log(self._error + "; fmi2DoStep is discarded until the initial state can be made",
+                     fmi.Fmi2Status.error)
         self._mode = "step"
 
     def do_step(self, current_time: float, step_size: float) -> bool:
@@ -359,6 +360,8 @@ class GranularLayer(Fmi2Slave):
             return False
 
     def _step(self, step_size: float) -> bool:
+        if self._state is None:  # no initial state yet (a bad start slope or parameter): try again
+            self._error = self._initialize()
         if self._error or self._state is None:
             self.log(f"{self._error or 'the layer is not initialized'}; fmi2DoStep discarded",
                      fmi.Fmi2Status.error)
