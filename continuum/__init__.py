@@ -12,7 +12,7 @@ Public API (SI units throughout)::
     arrest_time(params, slope_deg, depth, ...) -> float    (yield-stress laws only)
     window_scan(params, slopes_deg, depth=0.01, ...) -> WindowResult
     column_window_scan(params, ratios, half_width=0.01, ...) -> WindowResult
-    closed_forms.bagnold_profile / column_profile / newtonian_creep_profile
+    closed_forms.bagnold_profile / column_profile / creep_profile
 
 Layout, in the order of the imports (no module imports a sibling of the same level):
 :mod:`~continuum.mesh` (graded MeshLine), :mod:`~continuum.stress` (law + yield regularization),

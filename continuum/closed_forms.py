@@ -108,42 +108,41 @@ def _short_time(params: LawParameters, pressure: float) -> float:
     return chk.positive_float("fluid_viscosity", params.fluid_viscosity) / pressure
 
 
-def newtonian_creep_profile(
-    params: LawParameters, slope_deg: float, depth: float, z: ArrayLike, gravity: float = GRAVITY
-) -> np.ndarray:
-    """Velocity [m/s] of the layer under the Newtonian limit of a law without yield stress.
+def creep_shear_rate(params: LawParameters, slope_deg: float) -> float:
+    """The uniform shear rate [1/s] of the creeping layer below delta_S as Gamma -> 0 (exact limit).
 
-    At ``Wi << M`` and ``x << x0`` eqmu3/eqReferee reduce to ``mu = gdot (mu1/(M Gamma) +
-    (mu2 - mu1) t_s/x0)``, the Newtonian viscosity ``eta_0 = P (a + b')`` of
-    :func:`constitutive.model.zero_rate_viscosity`. With ``tau = tan(zeta) P``:
-    ``gdot = tan(zeta)/(a + (mu2 - mu1) t_s(P)/x0)``, ``a = mu1/(M Gamma)``. With ``s = h - z``:
-    dry, ``t_s = c1/sqrt(s)``: ``int_0^s ds'/(a + b/sqrt(s')) = (2/a)[q^2/2 - c q + c^2 ln(1 + q/c)]``,
-    ``q = sqrt(s)``, ``c = b/a``; suspension, ``t_s = c1/s``: ``(1/a)(s - c ln(1 + s/c))``.
+    Derivation from eqmu3 (eqReferee alike): a steady layer has ``tau/P = tan(zeta)`` at every
+    depth, so ``mu1 Wi/(Wi + M) + (mu2 - mu1) x/(x + x0) = tan(zeta)`` with ``Wi = gdot/Gamma``
+    and ``x = gdot t_s(P)``. Below delta_S (``tan(zeta) < mu1``) the solution has ``Wi`` of order
+    one, so ``gdot = Gamma Wi`` and ``x = Gamma Wi t_s -> 0`` as ``Gamma -> 0``: the short-time
+    term drops out and ``mu1 Wi/(Wi + M) = tan(zeta)``, i.e.
+
+        Wi = M tan(zeta)/(mu1 - tan(zeta)),     gdot = Gamma M tan(zeta)/(mu1 - tan(zeta)),
+
+    the same at every depth (independent of the pressure). The first correction is relative
+    ``O(x/x0) = O(Gamma t_s)``; it grows at the free surface, where ``t_s -> inf``, in a layer
+    whose thickness vanishes with Gamma. The small-slope linearization ``gdot = Gamma M
+    tan(zeta)/mu1`` is low by the factor ``(mu1 - tan(zeta))/mu1``.
     """
     if not (params.Gamma > 0.0 and params.M > 0.0):
         raise ValueError(
-            f"the Newtonian creep limit needs Gamma > 0 and M > 0, got Gamma={params.Gamma!r}, M={params.M!r}"
+            f"creep needs Gamma > 0 and M > 0 (no yield stress), got Gamma={params.Gamma!r}, M={params.M!r}"
         )
-    zeta = math.radians(float(chk.in_open_interval("slope_deg", slope_deg, 0.0, 90.0)))
+    tan = math.tan(math.radians(float(chk.in_open_interval("slope_deg", slope_deg, 0.0, 90.0))))
+    if not tan < params.mu1:
+        raise ValueError(
+            f"slope_deg={slope_deg!r} must be below delta_S={params.delta_S_deg:.4f} deg for creep"
+        )
+    return params.Gamma * params.M * tan / (params.mu1 - tan)
+
+
+def creep_profile(params: LawParameters, slope_deg: float, depth: float, z: ArrayLike) -> np.ndarray:
+    """Velocity [m/s] of the creeping layer at heights ``z`` [m] as Gamma -> 0: ``u = gdot z``.
+
+    ``gdot`` is :func:`creep_shear_rate` (a uniform shear: a linear profile from the base).
+    """
     h = chk.positive_float("depth", depth)
     zz = np.asarray(z, dtype=float)
-    confinement = buoyant_density(params) * gravity * math.cos(zeta)
-    a = params.mu1 / (params.M * params.Gamma)
-    dm = params.mu2 - params.mu1
-    if a == 0.0:
-        raise ValueError("the Newtonian creep limit needs mu1 > 0 (a structural viscosity)")
-    if params.law == "dry":
-        b = dm * params.grain_diameter * math.sqrt(params.grain_density / confinement) / params.x0
-        c = b / a
-
-        def F(s: np.ndarray) -> np.ndarray:
-            q = np.sqrt(s)
-            return (2.0 / a) * (0.5 * q * q - c * q + c * c * np.log1p(q / c))
-    else:
-        b = dm * chk.positive_float("fluid_viscosity", params.fluid_viscosity) / (confinement * params.x0)
-        c = b / a
-
-        def F(s: np.ndarray) -> np.ndarray:
-            return (s - c * np.log1p(s / c)) / a
-
-    return math.tan(zeta) * (F(np.asarray(h)) - F(h - zz))
+    if np.any((zz < 0.0) | (zz > h)):
+        raise ValueError(f"z must lie in [0, depth={h!r}]")
+    return creep_shear_rate(params, slope_deg) * zz

@@ -21,8 +21,8 @@ import numpy as np
 from constitutive import _checks as chk
 from constitutive import model
 from constitutive.params import LawParameters
+from continuum import closed_forms, steady
 from continuum import mesh as meshes
-from continuum import steady
 from continuum.base import (
     GRAVITY,
     Discretization,
@@ -76,6 +76,7 @@ class ColumnSolution:
     wall_reaction: float  #: consistent total wall force per unit area of both walls [Pa]
     weight: float  #: rho_b g 2W [Pa], the driving force per unit wall area (both walls)
     plug_half_width: float  #: largest |y| where I (or J) <= plug_number [m] (0 without yield stress)
+    plug_half_width_predicted: float  #: min(mu1 P_w/(rho_b g), W) [m] (0 without yield stress)
     newton_iterations: int
 
 
@@ -131,7 +132,12 @@ def _solution(
         centre_velocity=float(u[problem.probe]), mean_velocity=problem.mean(u),
         flux=float(problem.weights @ u), wall_stress=wall,
         wall_reaction=problem.reaction(u, acceleration), weight=problem.body_force * problem.length,
-        plug_half_width=min(plug, W), newton_iterations=iterations,
+        plug_half_width=min(plug, W),
+        plug_half_width_predicted=(
+            min(closed_forms.plug_half_width(params, wall_pressure, gravity), W)
+            if params.has_yield_stress else 0.0
+        ),
+        newton_iterations=iterations,
     )
 
 

@@ -10,7 +10,7 @@ import numpy as np
 
 import continuum
 from constitutive.params import LawParameters
-from continuum.plots import plot_profiles, plot_window
+from continuum.plots import plot_incline_profile, plot_window
 from granular_rheology.report import Report
 
 DEPTH = 0.01  #: layer depth of the demo [m]
@@ -26,11 +26,9 @@ def run(
     """Steady profile vs the Bagnold solution, then the incline and column windows."""
     # steady profile against the closed form
     sol = continuum.solve_incline_steady(params, SLOPE, DEPTH, n_elements=200, order=2)
-    exact = continuum.closed_forms.bagnold_profile(params, SLOPE, DEPTH, sol.z)
     surf = float(continuum.closed_forms.bagnold_profile(params, SLOPE, DEPTH, np.array([DEPTH]))[0])
     err = abs(sol.surface_velocity / surf - 1.0)
-    plot_profiles(out / "fig_incline_profile.png", sol.z, {"u [m/s]": sol.u, "I": sol.number, "mu": sol.mu},
-                  "z [m]", reference={"u [m/s]": exact})
+    plot_incline_profile(out / "fig_incline_profile.png", sol)  # continuum.plots (I, mu as points)
     rep.number("incline surface velocity (25 deg, h = 1 cm)", sol.surface_velocity, "m/s", "measured",
                "scikit-fem, 200 graded P2 elements")
     rep.number("relative error vs Bagnold profile", err, "-", "measured", "closed form (DESIGN.md)")
@@ -62,6 +60,14 @@ def run(
     rep.number("measured upper threshold (column)", cwin.delta_D, "-", "measured", "rho_b g W/P_w, bisection")
     rep.number("mu2", cwin.predicted_D, "-", "predicted", "the calibrated law")
 
+    # column plug (continuum): the measured half-width beside mu1 P_w/(rho_b g)
+    if params.has_yield_stress:
+        pw = continuum.wall_pressure_for_ratio(params, HALF_WIDTH, 0.5 * (params.mu1 + params.mu2))
+        csol = continuum.solve_column_steady(params, HALF_WIDTH, pw, 200, 2)
+        rep.number("column plug half-width", csol.plug_half_width, "m", "measured",
+                   "steady column, driving ratio (mu1 + mu2)/2")
+        rep.number("mu1 P_w/(rho_b g)", csol.plug_half_width_predicted, "m", "predicted", "closed form")
+
     # creep: the same law with structural relaxation (Gamma > 0) has no yield stress
     creep_text = ""
     if params.M > 0.0 and math.isfinite(params.M):
@@ -87,10 +93,10 @@ def run(
         f"For the column the driving ratio rho_b g W/P_w plays the role of tan(zeta): measured "
         f"{cwin.delta_S:.4f} and {cwin.delta_D:.4f} against mu1 = {params.mu1:.4f} and mu2 = "
         f"{params.mu2:.4f}." + creep_text,
-        [("fig_incline_profile.png", "steady incline profile against the Bagnold solution; I and mu "
-          "at the quadrature points are uniform (I_zeta, tan zeta) except in the last, thinnest "
-          "elements at the free surface, where P -> 0 and the shear rate ~ sqrt(h - z) is not "
-          "polynomial"),
+        [("fig_incline_profile.png", "steady incline profile against the Bagnold solution (dashed); "
+          "I and mu, drawn as points at the quadrature points, sit on the uniform closed-form "
+          "values I_zeta and tan zeta (dashed) except in the last, thinnest elements at the free "
+          "surface, where P -> 0 and the shear rate ~ sqrt(h - z) is not polynomial"),
          ("fig_window_incline.png", "window diagram of the inclined plane"),
          ("fig_window_column.png", "window diagram of the vertical column")],
     )

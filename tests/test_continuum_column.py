@@ -28,6 +28,8 @@ def test_column_matches_its_closed_form():
     s, pw, err = _error(GLASS_BEADS, 0.5)
     assert err < 5e-5
     assert abs(s.plug_half_width - plug_half_width(GLASS_BEADS, pw)) < 0.01 * W
+    # reported beside the measured one: mu1 P_w/(rho_b g) (issue 12)
+    assert s.plug_half_width_predicted == pytest.approx(GLASS_BEADS.mu1 * W / 0.5, rel=1e-12)
 
 
 def test_suspension_column_matches_its_closed_form():

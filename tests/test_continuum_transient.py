@@ -18,7 +18,7 @@ from continuum import (
     solve_incline_transient,
     startup_time,
 )
-from continuum.closed_forms import newtonian_creep_profile
+from continuum.closed_forms import creep_shear_rate
 from continuum.window import WindowSettings, flowing_state, run_case
 
 H = 0.01
@@ -107,20 +107,17 @@ def test_above_delta_d_the_layer_accelerates_at_least_at_g_sin_minus_mu2_cos():
     assert deficit[1] < 0.6 * deficit[0] or deficit[1] == 0.0
 
 
-def test_with_gamma_it_creeps_below_delta_s_at_the_newtonian_rate():
-    # Newtonian limit of eqmu3 (Wi << M, I << I0): closed_forms.newtonian_creep_profile; the
-    # first correction is mu1/(mu1 - tan) - 1 ~ tan(zeta)/mu1, so the ratio tends to 1 with the slope.
+def test_with_gamma_it_creeps_below_delta_s_at_the_rate_of_the_steady_solver():
+    # The window's transient from rest settles on the steady creeping state (whose limit
+    # Gamma -> 0 is tested in test_continuum_creep.py), and is classified as creeping.
     p = GLASS_BEADS.replace(Gamma=20.0, M=1.0, name="creeping")
-    ratios = []
     for slope in (1.0, 4.0):
         run = run_case(p, "incline", slope, "rest", WindowSettings())
         assert run.outcome == "creeping"
-        z = np.linspace(0.0, H, 4001)
-        U = float(np.mean(newtonian_creep_profile(p, slope, H, z)))
-        ratios.append(run.mean_velocity / U)
-        tz = math.tan(math.radians(slope))
-        assert abs(ratios[-1] - 1.0) < 1.5 * tz / p.mu1
-    assert abs(ratios[0] - 1.0) < abs(ratios[1] - 1.0)
+        steady = solve_incline_steady(p, slope, H, 12, 2)
+        assert abs(run.mean_velocity / steady.mean_velocity - 1.0) < 1e-4
+        # and it is slower than the Gamma -> 0 limit: the short-time term adds friction
+        assert run.mean_velocity < 0.5 * creep_shear_rate(p, slope) * H
 
 
 @pytest.mark.parametrize("kwargs, name", [
