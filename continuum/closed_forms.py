@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from constitutive import _checks as chk
+from constitutive import model
 from constitutive.params import LawParameters
 from continuum.base import GRAVITY, buoyant_density
 
@@ -90,7 +91,9 @@ def column_profile(
     yy = np.abs(np.asarray(y, dtype=float))
     if np.any(yy > W):
         raise ValueError(f"y must lie in [-half_width, half_width] = [-{W!r}, {W!r}]")
-    ts = _short_time(params, pw)
+    if params.law == "suspension":
+        chk.positive_float("fluid_viscosity", params.fluid_viscosity)
+    ts = float(model.short_time(params, pw))
     m1, m2 = params.mu1, params.mu2
     s = np.maximum(yy, min(m1 / a, W))
     return params.x0 / (a * ts) * (a * (s - W) + (m2 - m1) * np.log((m2 - a * s) / (m2 - a * W)))
@@ -100,12 +103,6 @@ def plug_half_width(params: LawParameters, wall_pressure: float, gravity: float 
     """``mu1 P_w/(rho_b g)`` [m], the half-width of the central plug (may exceed W: no flow)."""
     pw = chk.positive_float("wall_pressure", wall_pressure)
     return params.mu1 * pw / (buoyant_density(params) * gravity)
-
-
-def _short_time(params: LawParameters, pressure: float) -> float:
-    if params.law == "dry":
-        return params.grain_diameter * math.sqrt(params.grain_density / pressure)
-    return chk.positive_float("fluid_viscosity", params.fluid_viscosity) / pressure
 
 
 def creep_shear_rate(params: LawParameters, slope_deg: float) -> float:
