@@ -101,6 +101,11 @@ def test_fmpy_validation_is_clean(fmus: tuple[Path, Path]) -> None:
     from fmpy.validation import validate_fmu
 
     assert validate_fmu(str(fmus[1])) == []
+    import zipfile
+
+    doc = zipfile.ZipFile(fmus[0]).read("documentation/index.html").decode()
+    for need in ("CPython", "numpy", "scipy", "scikit-fem"):  # what a host must provide
+        assert need in doc
 
 
 def test_fmu_reproduces_continuums_transient_at_the_same_substeps(unzipped: str) -> None:
