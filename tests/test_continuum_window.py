@@ -53,6 +53,20 @@ def test_window_input_errors():
         window_scan(GLASS_BEADS, [30.0, 20.0], executor=None)
     with pytest.raises(ValueError, match="slope_deg"):
         window_scan(GLASS_BEADS, [20.0, 95.0], executor=None)
+    with pytest.raises(ValueError, match="executor"):
+        window_scan(GLASS_BEADS, [20.0, 25.0], executor="threads")
+
+
+def test_serial_and_given_executors_agree():
+    # executor: None or "serial" run here; an Executor instance is used as given (BRIEF contract 2)
+    import concurrent.futures as cf
+
+    slopes = [18.0, 25.0]
+    serial = window_scan(GLASS_BEADS, slopes, tolerance=0.0, executor="serial")
+    with cf.ThreadPoolExecutor(2) as pool:
+        given = window_scan(GLASS_BEADS, slopes, tolerance=0.0, executor=pool)
+    assert serial.from_rest == given.from_rest == ("arrested", "steady")
+    assert serial.from_flowing == given.from_flowing
 
 
 def test_cli_incline_column_window(tmp_path, capsys):
