@@ -110,6 +110,12 @@ def column_problem(
     )
 
 
+def with_wall_pressure(problem: FlowProblem, wall_pressure: float) -> FlowProblem:
+    """The column ``problem`` under another wall pressure [Pa], same mesh and basis (cheap)."""
+    pw = chk.positive_float("wall_pressure", wall_pressure)
+    return problem.with_driving(problem.body_force, lambda y: np.full_like(y, pw))
+
+
 def _solution(
     params: LawParameters, problem: FlowProblem, u: np.ndarray, wall_pressure: float, gravity: float,
     iterations: int, plug_number: float, acceleration: np.ndarray | None = None,

@@ -133,3 +133,16 @@ def test_the_law_tangent_is_the_derivative_of_the_stress():
         h = 1e-6 * g
         fd = (s.stress(g + h, P) - s.stress(g - h, P)) / (2 * h)
         assert np.allclose(s.tangent(g, P), fd, rtol=1e-6)
+
+
+def test_with_wall_pressure_is_the_column_at_the_new_pressure():
+    from continuum import column as col
+
+    problem = col.column_problem(GLASS_BEADS, H, 300.0, Discretization(10))
+    fresh = col.column_problem(GLASS_BEADS, H, 450.0, Discretization(10))
+    moved = col.with_wall_pressure(problem, 450.0)
+    u = col.flowing_state(GLASS_BEADS, H)(problem.basis.doflocs[0])
+    assert np.allclose(moved.internal_force(u), fresh.internal_force(u), rtol=1e-14, atol=1e-14)
+    assert np.array_equal(moved.load, fresh.load)
+    with pytest.raises(ValueError, match="wall_pressure"):
+        col.with_wall_pressure(problem, -1.0)
