@@ -4,6 +4,9 @@ Each step solves ``M (c0 u^{n+1} + c1 u^n + c2 u^{n-1})/dt + A(u^{n+1}) = F`` by
 checked Newton iteration of :mod:`continuum.newton`. BDF1 is backward Euler
 (``c = (1, -1, 0)``); BDF2 uses the variable-step coefficients with ``w = dt_n/dt_{n-1}``:
 ``c0 = (1 + 2w)/(1 + w)``, ``c1 = -(1 + w)``, ``c2 = w^2/(1 + w)`` (its first step is BDF1).
+Newton starts from the linear extrapolation of the last two states, or from the last state when
+its residual is smaller (a decelerating layer that comes to rest overshoots to negative
+velocities under extrapolation, where the stiff regularized yield stress makes Newton crawl).
 A step whose Newton fails is retried with half the time step (at most ``max_halvings`` times).
 With ``dt_max > dt`` the step grows by ``growth`` after every step that converged in a few
 iterations (geometric, i.e. ``dt ~ (growth - 1) t``: the natural clock of slow flows). A step is
@@ -217,8 +220,13 @@ class Stepper:
                 return problem.jacobian(v, c0 / step)
 
             try:
-                guess = u.copy() if u_prev is None else u + (u - u_prev) * (step / dt_prev)
-                guess[problem.fixed] = 0.0
+                guess = u.copy()
+                if u_prev is not None:  # the extrapolation, unless the last state is closer
+                    ahead = u + (u - u_prev) * (step / dt_prev)
+                    ahead[problem.fixed] = 0.0
+                    r_here = float(np.linalg.norm(residual(guess)[free]))
+                    if float(np.linalg.norm(residual(ahead)[free])) <= r_here:
+                        guess = ahead
                 u_new, report = newton.solve(
                     residual, jacobian, guess, free, inertia_scale, self.velocity_scale, self.settings
                 )
