@@ -1,6 +1,6 @@
 """The vertical column (chute): flow between two rough walls 2W apart, 1D across the width.
 
-Model (docs/equations.md, section "Continuum model"), y in [-W, W], gravity along the channel::
+Model (docs/equations.md, section "Vertical column"), y in [-W, W], gravity along the channel::
 
     rho_m du/dt = d tau/dy + rho_b g,   P = P_w (uniform),   u(-W) = u(W) = 0
 
@@ -108,6 +108,12 @@ def column_problem(
         probe=centre,
         length=2.0 * W,
     )
+
+
+def with_wall_pressure(problem: FlowProblem, wall_pressure: float) -> FlowProblem:
+    """The column ``problem`` under another wall pressure [Pa], same mesh and basis (cheap)."""
+    pw = chk.positive_float("wall_pressure", wall_pressure)
+    return problem.with_driving(problem.body_force, lambda y: np.full_like(y, pw))
 
 
 def _solution(
