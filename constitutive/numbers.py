@@ -12,11 +12,11 @@ gives ``I = J = inf`` at a nonzero shear rate.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.interpolate import pade as _pade
 
 from constitutive import _checks as chk
 
@@ -52,14 +52,15 @@ HARD_SPHERE_REDUCED_VIRIALS: tuple[float, ...] = (
 )
 
 
+@functools.cache
 def _pade45_coefficients() -> tuple[np.poly1d, np.poly1d]:
     # Z(phi) = 1 + sum_{n>=2} (B_n/B_2^(n-1)) (4 phi)^(n-1): series through phi^9 fixes P[4/5].
+    # scipy is imported here, not at module level: the law (and its FMU) needs only numpy.
+    from scipy.interpolate import pade
+
     series = [1.0] + [b * 4.0**k for k, b in enumerate(HARD_SPHERE_REDUCED_VIRIALS, start=1)]
-    num, den = _pade(series, 5, 4)
+    num, den = pade(series, 5, 4)
     return num, den
-
-
-_PADE_NUM, _PADE_DEN = _pade45_coefficients()
 
 
 def compressibility_pade45(phi: ArrayLike) -> Float:
@@ -71,13 +72,15 @@ def compressibility_pade45(phi: ArrayLike) -> Float:
     Its first real pole lies at ``phi ~ 0.85``, beyond random close packing.
     """
     p = chk.packing_fraction("phi", phi)
-    return chk.scalar_or_array(_PADE_NUM(p) / _PADE_DEN(p))
+    num, den = _pade45_coefficients()
+    return chk.scalar_or_array(num(p) / den(p))
 
 
 def chi_pade45(phi: ArrayLike) -> Float:
     """Contact value from the P[4/5] equation of state: ``chi = (Z - 1)/(4 phi)``."""
     p = chk.packing_fraction("phi", phi)
-    return chk.scalar_or_array((_PADE_NUM(p) / _PADE_DEN(p) - 1.0) / (4.0 * p))
+    num, den = _pade45_coefficients()
+    return chk.scalar_or_array((num(p) / den(p) - 1.0) / (4.0 * p))
 
 
 CHI_MODELS = {"pade45": chi_pade45, "carnahan-starling": chi_carnahan_starling}

@@ -1,27 +1,37 @@
-"""Build ``GranularRheology.fmu`` with pythonfmu, then complete its model description.
+"""Build ``GranularRheology.fmu``: pythonfmu's slave and native wrapper, our own reproducible zip.
 
-The build stages, in a temporary folder, the slave script (:mod:`fmu_build.slave` under a module
-name unique to this build), a copy of the ``constitutive`` package and the parameter file, and
-lets :class:`pythonfmu.builder.FmuBuilder` zip them with its native wrapper. pythonfmu's
-modelDescription.xml lacks what importers need, so :func:`fix_model_description` rewrites it:
+The FMU holds (every file listed, nothing else; see :func:`fmu_files`):
 
-* ``UnitDefinitions`` for every unit used, and a ``unit`` on every Real variable;
-* explicit ``causality``, ``variability`` and ``initial`` of every variable (pythonfmu would
-  write continuous for everything it is not told otherwise);
-* exact (round-trip) start values of the inputs and parameters, none on calculated variables;
-* ``ModelStructure`` with ``Outputs`` (depending on the three inputs) and ``InitialUnknowns``
-  (outputs and calculated parameters, so that they are valid during initialization);
-* ``canGetAndSetFMUstate`` and ``canSerializeFMUstate``.
+* ``resources/<package>/``: a private copy of the law, the whitelisted modules
+  :data:`LAW_MODULES` of ``constitutive`` with their imports renamed to ``<package>``, a name
+  unique to the build (``granular_rheology_law_<digest>``), plus the slave (:mod:`fmu_build.slave`)
+  as ``<package>/slave.py``: loading it never reads or writes the host's ``constitutive`` modules;
+* ``resources/<entry>.py`` (the module pythonfmu's wrapper imports, named in ``slavemodule.txt``),
+  ``resources/parameters.json`` (the default parameter values) and pythonfmu's Python package;
+* ``binaries/``: pythonfmu's native wrapper for each platform it ships;
+* ``documentation/index.html`` (variables, an example, the recipe for a native host),
+  ``documentation/externalDependencies.html`` (the Python interpreter and numpy, as FMI 2.0.3
+  section 2.3 asks) and ``licenses/`` (this project's BSD-3-Clause text and pythonfmu's MIT text);
+* ``modelDescription.xml``, completed by :func:`model_description_xml` (units, explicit causality,
+  variability and initial, exact start values, min/max/quantity, ModelStructure, the state
+  capabilities, ``copyright``) with a GUID derived from the content of every other file.
+
+The zip is reproducible: same inputs, byte-identical FMU (sorted entries, fixed time stamps and
+permissions, no generation date). It is written to a temporary file in the target folder and
+renamed over ``GranularRheology.fmu``, so an interrupted build never leaves a broken FMU there.
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import importlib.util
 import math
-import shutil
+import os
+import re
 import sys
 import tempfile
+import uuid
 import zipfile
 from collections.abc import Sequence
 from pathlib import Path
@@ -31,49 +41,41 @@ from constitutive import __version__
 from constitutive.params import LawParameters, resolve
 from fmu_build import slave
 
-MODEL_NAME = "GranularRheology"
+MODEL_NAME = slave.MODEL_IDENTIFIER
 FMU_NAME = f"{MODEL_NAME}.fmu"
+#: Prefix of the entry module's name (``<prefix><digest>``), written in ``slavemodule.txt``.
 MODULE_PREFIX = "granular_rheology_slave_"
-#: File name of :mod:`fmu_build.slave` in the FMU's resources (loaded by path, never by sys.path).
-SLAVE_FILE = "granular_rheology_slave.py"
+#: Prefix of the private law package's name (``<prefix><digest>``) in the FMU's resources.
+PACKAGE_PREFIX = "granular_rheology_law_"
+#: The modules of ``constitutive`` the law needs at run time (numpy only, no scipy): the whitelist.
+LAW_MODULES = ("_checks.py", "laws.py", "model.py", "numbers.py", "params.py", "regimes.py")
+#: Time stamp of every zip entry (the earliest a zip can hold), for a reproducible FMU.
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+COPYRIGHT = "Copyright (c) 2026, the granular-rheology developers"
 
-#: The script pythonfmu gets: an entry module, named uniquely per build, that loads the slave.
-#: pythonfmu 0.6.4-0.7.0's native findClass() compiles and runs this file again at every
-#: fmi2Instantiate and never frees the classes it defines (it leaks their ``__mro__`` list), and
-#: it calls Py_DECREF on the module's dict, a borrowed reference. Hence this file defines one
-#: empty class, and takes that reference back when it is re-executed (``locals() is not globals()``
-#: only then); without that the dict is freed after a few dozen instances and the host crashes.
+#: The entry module pythonfmu's wrapper imports. pythonfmu 0.6.4-0.7.0's native findClass()
+#: runs this file again at every fmi2Instantiate (a class defined here would be leaked each time,
+#: with its ``__mro__`` list: hence an import, no class statement) and calls Py_DECREF on the
+#: module's dict, a borrowed reference, which this file takes back when it is re-executed
+#: (``locals() is not globals()`` only then); without that the dict is freed after a few dozen
+#: instances and the host crashes.
 ENTRY_MODULE = '''"""pythonfmu entry module of GranularRheology.fmu, generated by fmu_build.build."""
 
 import ctypes
-import importlib.util
-import os
-import sys
 
 if locals() is not globals():  # re-executed by pythonfmu's findClass(): see fmu_build.build
     ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))
 
-
-def _slave_module():
-    name = __name__ + "_impl"
-    if name not in sys.modules:
-        path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "{slave_file}")
-        spec = importlib.util.spec_from_file_location(name, path)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        try:
-            spec.loader.exec_module(module)
-        except BaseException:
-            del sys.modules[name]
-            raise
-    return sys.modules[name]
-
-
-class GranularRheology(_slave_module().GranularRheology):
-    """The slave of {slave_file}, under this FMU's unique module name."""
+from {package}.slave import GranularRheology  # noqa: E402
 '''
-#: Packages of ``constitutive`` left out of the FMU: the law needs only numpy and scipy.
-EXCLUDED_SUBPACKAGES = ("mct",)
+
+#: ``__init__.py`` of the private law package (the library's reads the installed version).
+PACKAGE_INIT = '''"""The granular-rheology law of GranularRheology.fmu: a private copy of ``constitutive``."""
+
+__version__ = "{version}"
+'''
+
+_IMPORT = re.compile(r"^(\s*)(from|import)(\s+)constitutive\b", re.MULTILINE)
 
 #: SI base-unit exponents (and factor) of each unit the variables use.
 UNITS: dict[str, dict[str, str]] = {
@@ -85,6 +87,30 @@ UNITS: dict[str, dict[str, str]] = {
     "kg/m3": {"kg": "1", "m": "-3"},
     "deg": {"rad": "1", "factor": repr(math.pi / 180.0)},
 }
+#: FMI ``quantity`` of the Real variables that have one.
+QUANTITIES = {"1/s": "ShearRate", "Pa": "Pressure", "Pa.s": "DynamicViscosity", "m": "Length",
+              "kg/m3": "Density", "deg": "Angle"}
+#: ``min``/``max`` that hold for every valid value (the law's own checks; outputs by construction).
+BOUNDS: dict[str, dict[str, str]] = {
+    "pressure": {"min": "0.0"},
+    "fluid_viscosity": {"min": "0.0"},
+    "mu1": {"min": "0.0"},
+    "mu2": {"min": "0.0"},
+    "I0": {"min": "0.0"},
+    "J0": {"min": "0.0"},
+    "M": {"min": "0.0"},
+    "Gamma": {"min": "0.0"},
+    "grain_diameter": {"min": "0.0"},
+    "grain_density": {"min": "0.0"},
+    "mu": {"min": "0.0"},
+    "effective_viscosity": {"min": "0.0"},
+    "inertial_number": {"min": "0.0"},
+    "viscous_number": {"min": "0.0"},
+    "weissenberg_number": {"min": "0.0"},
+    "regime": {"min": "0", "max": "10"},
+    "delta_S": {"min": "0.0", "max": "90.0"},
+    "delta_D": {"min": "0.0", "max": "90.0"},
+}
 
 
 def law_package_dir() -> Path:
@@ -95,75 +121,163 @@ def law_package_dir() -> Path:
     return Path(next(iter(spec.submodule_search_locations)))
 
 
-def _law_sources(package: Path) -> list[Path]:
-    files = []
-    for path in sorted(package.rglob("*")):
-        rel = path.relative_to(package)
-        if "__pycache__" in rel.parts or (rel.parts and rel.parts[0] in EXCLUDED_SUBPACKAGES):
-            continue
-        if path.is_file() and path.suffix in (".py", ".json"):
-            files.append(path)
-    return files
+def _digest(params: LawParameters, package: Path) -> str:
+    digest = hashlib.sha256(ENTRY_MODULE.encode() + PACKAGE_INIT.encode() + __version__.encode())
+    digest.update(Path(slave.__file__).read_bytes())
+    digest.update(params.to_json().encode())
+    for name in LAW_MODULES:
+        digest.update(name.encode() + b"\0" + (package / name).read_bytes())
+    return digest.hexdigest()[:16]
 
 
 def slave_module_name(params: LawParameters, package: Path | None = None) -> str:
-    """A module name unique to this slave source, law source and parameter set.
+    """The entry module's name, unique to this slave source, law source and parameter set.
 
-    Two FMUs built from different sources or parameters get different names, so that pythonfmu
-    (which imports the slave by module name into the shared ``sys.modules``) cannot mix them up.
+    Two FMUs built from different sources or parameters get different names (and different
+    private law packages), so that pythonfmu, which imports the slave by module name into the
+    shared ``sys.modules``, cannot mix them up.
     """
-    package = package or law_package_dir()
-    digest = hashlib.sha256(ENTRY_MODULE.encode() + Path(slave.__file__).read_bytes())
-    digest.update(params.to_json().encode())
-    for path in _law_sources(package):
-        digest.update(str(path.relative_to(package)).encode() + b"\0" + path.read_bytes())
-    return MODULE_PREFIX + digest.hexdigest()[:16]
+    return MODULE_PREFIX + _digest(params, package or law_package_dir())
 
 
-def _stage(stage: Path, params: LawParameters) -> tuple[Path, list[Path]]:
-    """Write the slave script, the law package and the parameter file into ``stage``."""
-    package = law_package_dir()
-    script = stage / f"{slave_module_name(params, package)}.py"
-    script.write_text(ENTRY_MODULE.format(slave_file=SLAVE_FILE), encoding="utf-8")
-    shutil.copyfile(slave.__file__, stage / SLAVE_FILE)
-    law_copy = stage / slave.LAW_PACKAGE
-    for path in _law_sources(package):
-        target = law_copy / path.relative_to(package)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(path, target)
-    param_file = params.save(stage / slave.PARAMETER_FILE)
-    return script, [stage / SLAVE_FILE, law_copy, param_file]
+def law_package_name(params: LawParameters, package: Path | None = None) -> str:
+    """The private law package's name in the FMU built from ``params`` (see the module docstring)."""
+    return PACKAGE_PREFIX + _digest(params, package or law_package_dir())
+
+
+def vendored_source(source: str, package: str) -> str:
+    """``source`` of a ``constitutive`` module with its imports of ``constitutive`` renamed."""
+    return _IMPORT.sub(lambda m: f"{m.group(1)}{m.group(2)}{m.group(3)}{package}", source)
+
+
+def _license_texts() -> dict[str, bytes]:
+    """``licenses/`` of the FMU: this project's license and pythonfmu's (from its distribution)."""
+    ours = law_package_dir().parent / "LICENSE"
+    if ours.is_file():
+        own = ours.read_bytes()
+    else:  # an installed wheel: the license file is in the distribution's metadata
+        own = _distribution_license("granular-rheology")
+    return {"licenses/LICENSE.txt": own, "licenses/pythonfmu-LICENSE.txt": _distribution_license("pythonfmu")}
+
+
+def _distribution_license(name: str) -> bytes:
+    dist = importlib.metadata.distribution(name)
+    for file in dist.files or ():
+        if file.name.upper().startswith(("LICENSE", "LICENCE", "COPYING")):
+            return Path(file.locate()).read_bytes()
+    raise ValueError(f"no license file in the installed {name} distribution")
+
+
+def _pythonfmu_files() -> dict[str, bytes]:
+    """pythonfmu's Python package (the slave's base class) and its native wrappers."""
+    import pythonfmu
+
+    here = Path(pythonfmu.__file__).parent
+    files = {f"resources/pythonfmu/{p.name}": p.read_bytes() for p in sorted(here.glob("*.py"))}
+    binaries = here / "resources" / "binaries"
+    for lib in sorted(binaries.rglob("*")):
+        if lib.suffix in (".so", ".dll", ".dylib"):
+            platform = lib.relative_to(binaries).parent.as_posix()
+            files[f"binaries/{platform}/{MODEL_NAME}{lib.suffix}"] = lib.read_bytes()
+    return files
+
+
+def fmu_files(law: LawParameters) -> dict[str, bytes]:
+    """Every file of the FMU but ``modelDescription.xml``: archive name -> content."""
+    package_dir = law_package_dir()
+    package = law_package_name(law, package_dir)
+    entry = slave_module_name(law, package_dir)
+    files = {
+        "resources/slavemodule.txt": entry.encode(),
+        f"resources/{entry}.py": ENTRY_MODULE.format(package=package).encode(),
+        f"resources/{slave.PARAMETER_FILE}": (law.to_json() + "\n").encode(),
+        f"resources/{package}/__init__.py": PACKAGE_INIT.format(version=__version__).encode(),
+        f"resources/{package}/slave.py": Path(slave.__file__).read_bytes(),
+    }
+    for name in LAW_MODULES:
+        source = (package_dir / name).read_text(encoding="utf-8")
+        files[f"resources/{package}/{name}"] = vendored_source(source, package).encode()
+    files.update(_pythonfmu_files())
+    files.update(_license_texts())
+    from fmu_build import documentation
+
+    files.update(documentation.documentation_files(law))
+    return files
+
+
+def _raw_model_description(files: dict[str, bytes]) -> bytes:
+    """pythonfmu's model description of the slave staged from ``files`` (instantiated here)."""
+    with tempfile.TemporaryDirectory(prefix="granular_fmu_") as tmp:
+        stage = Path(tmp)
+        for name, data in files.items():
+            if name.startswith("resources/"):
+                target = stage / name
+                target.parent.mkdir(parents=True, exist_ok=True)
+                target.write_bytes(data)
+        resources = stage / "resources"
+        entry = files["resources/slavemodule.txt"].decode()
+        package = entry.replace(MODULE_PREFIX, PACKAGE_PREFIX)
+        saved_path = list(sys.path)
+        sys.path.insert(0, str(resources))
+        try:
+            module = importlib.import_module(f"{package}.slave")
+            instance = module.GranularRheology(instance_name="build", resources=str(resources))
+            xml = ET.tostring(instance.to_xml(), encoding="UTF-8")
+        finally:
+            sys.path[:] = saved_path
+            for name in [m for m in sys.modules if m == package or m.startswith(package + ".")]:
+                del sys.modules[name]
+    return xml
+
+
+def _zip_bytes(files: dict[str, bytes]) -> list[tuple[zipfile.ZipInfo, bytes]]:
+    entries = []
+    for name in sorted(files):
+        info = zipfile.ZipInfo(name, date_time=ZIP_DATE)
+        info.compress_type = zipfile.ZIP_DEFLATED
+        info.external_attr = 0o644 << 16
+        info.create_system = 3  # Unix, whatever the building platform
+        entries.append((info, files[name]))
+    return entries
+
+
+def content_guid(files: dict[str, bytes], model_description: bytes) -> str:
+    """The FMU's GUID: a name-based UUID of the content of every file (the GUID left blank)."""
+    digest = hashlib.sha256()
+    for name in sorted(files):
+        digest.update(name.encode() + b"\0" + hashlib.sha256(files[name]).digest())
+    digest.update(model_description)
+    return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=5)) + "}"
 
 
 def build_fmu(params: str | Path | LawParameters | None = None, out_dir: str | Path = ".") -> Path:
     """Build ``GranularRheology.fmu`` in ``out_dir`` and return its path.
 
     ``params``: a preset name, a parameter file, a :class:`LawParameters` or None (glass beads);
-    it sets the default values of the FMU's parameters.
+    it sets the default values of the FMU's parameters. Same inputs, byte-identical FMU. The FMU
+    is written to a temporary file in ``out_dir``, then renamed: an existing FMU is replaced
+    only by a complete one.
     """
-    from pythonfmu.builder import FmuBuilder
-
     law = resolve(params)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="granular_fmu_") as tmp:
-        script, project_files = _stage(Path(tmp), law)
-        saved_path = list(sys.path)
-        try:
-            fmu = FmuBuilder.build_FMU(
-                script,
-                dest=out / FMU_NAME,
-                project_files=project_files,
-                canGetAndSetFMUstate=True,
-                canSerializeFMUstate=True,
-            )
-        finally:
-            # pythonfmu leaves the script's folder on sys.path and the script in sys.modules.
-            sys.path[:] = saved_path
-            sys.modules.pop(script.stem, None)
-            sys.modules.pop(script.stem + "_impl", None)
-    fix_model_description(Path(fmu), law)
-    return Path(fmu)
+    files = fmu_files(law)
+    xml = model_description_xml(_raw_model_description(files), law, guid="")
+    guid = content_guid(files, xml)
+    files["modelDescription.xml"] = model_description_xml(xml, law, guid=guid)
+    target = out / FMU_NAME
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{FMU_NAME}.", suffix=".tmp", dir=out)
+    tmp = Path(tmp_name)
+    try:
+        with os.fdopen(fd, "wb") as stream, zipfile.ZipFile(stream, "w") as zf:
+            for info, data in _zip_bytes(files):
+                zf.writestr(info, data, compress_type=zipfile.ZIP_DEFLATED, compresslevel=9)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, target)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return target
 
 
 # -- model description -------------------------------------------------------------------------
@@ -212,10 +326,11 @@ def _fix_variables(variables: ET.Element, params: LawParameters) -> dict[str, in
             raise ValueError(f"variable {var.name} is not of type {var.kind}")
         typ.attrib.clear()
         if var.unit is not None:
+            if var.unit in QUANTITIES:
+                typ.set("quantity", QUANTITIES[var.unit])
             typ.set("unit", var.unit)
-        if var.name == "regime":
-            typ.set("min", "0")
-            typ.set("max", "10")
+        for key, value in BOUNDS.get(var.name, {}).items():
+            typ.set(key, value)
         if var.initial != "calculated":
             typ.set("start", starts[var.name])
     return index
@@ -241,12 +356,18 @@ def _model_structure(index: dict[str, int]) -> ET.Element:
     return node
 
 
-def model_description_xml(xml: bytes, params: LawParameters) -> bytes:
-    """The completed model description for pythonfmu's ``xml`` (see the module docstring)."""
+def model_description_xml(xml: bytes, params: LawParameters, guid: str) -> bytes:
+    """The completed model description for pythonfmu's ``xml`` (see the module docstring).
+
+    ``guid`` replaces pythonfmu's random one; the generation date is left out (reproducible).
+    """
     root = ET.fromstring(xml)
     cosim = root.find("CoSimulation")
     if cosim is None or cosim.get("modelIdentifier") != MODEL_NAME:
         raise ValueError("not a GranularRheology co-simulation model description")
+    root.set("guid", guid)
+    root.attrib.pop("generationDateAndTime", None)
+    root.set("copyright", COPYRIGHT)
     root.set("version", __version__)  # the distribution's version, its one place
     cosim.set("canGetAndSetFMUstate", "true")
     cosim.set("canSerializeFMUstate", "true")
@@ -263,15 +384,3 @@ def model_description_xml(xml: bytes, params: LawParameters) -> bytes:
         element.tail = None
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
-
-
-def fix_model_description(fmu: Path, params: LawParameters) -> None:
-    """Replace the modelDescription.xml inside the zip ``fmu`` by its completed version."""
-    tmp = fmu.with_suffix(".fmu.tmp")
-    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
-        for item in src.infolist():
-            data = src.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = model_description_xml(data, params)
-            dst.writestr(item, data, compress_type=zipfile.ZIP_DEFLATED)
-    tmp.replace(fmu)

@@ -38,12 +38,15 @@ in the entry module, see :data:`fmu_build.build.ENTRY_MODULE`.)
 
 from __future__ import annotations
 
-import importlib.util
+import atexit
+import ctypes
+import importlib
 import json
 import math
 import operator
 import os
 import sys
+import threading
 import types
 from dataclasses import dataclass
 from typing import Any
@@ -57,8 +60,10 @@ from pythonfmu.fmi2slave import Fmi2Slave
 INFINITY_CAP = 1e300
 #: Name of the parameter file the build puts in the FMU's resources.
 PARAMETER_FILE = "parameters.json"
-#: Package of the law, shipped in the FMU's resources.
+#: The law's package in the library (the FMU ships a private copy under a name unique to the build).
 LAW_PACKAGE = "constitutive"
+#: FMI model identifier: the name of the FMU's shared library and of the slave class.
+MODEL_IDENTIFIER = "GranularRheology"
 #: Start values of the inputs when the parameter file does not set them.
 START_SHEAR_RATE = 1.0  # [1/s]
 START_PRESSURE = 1000.0  # [Pa]
@@ -157,57 +162,80 @@ class Law:
     params: types.ModuleType  #: ``constitutive.params``
 
 
-_LAW_CACHE: list[Law] = []  # one law per slave module (each build has its own module name)
+_LAW_LOCK = threading.Lock()
+_LAW_CACHE: list[Law] = []  # one law per slave module (each build has its own package name)
 
 
-def load_law(resources: str | None) -> Law:
-    """The law from the ``constitutive`` package in ``resources`` (the host's when None or absent).
+def law_package() -> str:
+    """Name of the package that holds the law this slave evaluates.
 
-    The shipped package is imported under its own name while the host's ``constitutive`` modules
-    (if any) are set aside, then the host's are put back: the FMU's modules keep references to each
-    other, so neither copy sees the other. Loaded once per process and slave module.
+    In the FMU this file is the module ``slave`` of the FMU's private copy of the law, a package
+    with a name unique to the build (see :mod:`fmu_build.build`), so the law is its sibling
+    modules; imported from the library (``fmu_build.slave``) it is ``constitutive``.
     """
-    if not _LAW_CACHE:
-        root = os.path.join(resources, LAW_PACKAGE) if resources else ""
-        if root and os.path.isdir(root):
-            _LAW_CACHE.append(_import_isolated(os.path.realpath(root)))
-        else:
-            import constitutive.model
-            import constitutive.params
-
-            _LAW_CACHE.append(Law(constitutive.model, constitutive.params))
-    return _LAW_CACHE[0]
+    here = os.path.dirname(os.path.abspath(__file__))
+    if __package__ and os.path.isfile(os.path.join(here, "model.py")):
+        return __package__
+    return LAW_PACKAGE
 
 
-def _import_isolated(package_dir: str) -> Law:
-    """Import ``constitutive`` from ``package_dir`` without disturbing ``sys.modules``."""
-    prefix = LAW_PACKAGE + "."
+def load_law() -> Law:
+    """The law's ``model`` and ``params`` modules of :func:`law_package` (loaded once, under a lock).
 
-    def take() -> dict[str, types.ModuleType]:
-        names = [n for n in sys.modules if n == LAW_PACKAGE or n.startswith(prefix)]
-        return {n: sys.modules.pop(n) for n in names}
+    The FMU's copy has its own top-level name, so importing it neither reads nor writes the host's
+    ``constitutive`` entries of ``sys.modules``; the import system and the lock make concurrent
+    first instantiations (two threads) safe.
+    """
+    with _LAW_LOCK:
+        if not _LAW_CACHE:
+            package = law_package()
+            model = importlib.import_module(package + ".model")
+            params = importlib.import_module(package + ".params")
+            _LAW_CACHE.append(Law(model, params))
+        return _LAW_CACHE[0]
 
-    host = take()
-    try:
-        spec = importlib.util.spec_from_file_location(
-            LAW_PACKAGE, os.path.join(package_dir, "__init__.py"), submodule_search_locations=[package_dir]
-        )
-        if spec is None or spec.loader is None:
-            raise ImportError(f"no {LAW_PACKAGE} package in {package_dir!r}")
-        package = importlib.util.module_from_spec(spec)
-        sys.modules[LAW_PACKAGE] = package
-        spec.loader.exec_module(package)
-        law = Law(
-            importlib.import_module(LAW_PACKAGE + ".model"),
-            importlib.import_module(LAW_PACKAGE + ".params"),
-        )
-    finally:
-        take()
-        sys.modules.update(host)
-    for module in (law.model, law.params):
-        if not os.path.realpath(module.__file__ or "").startswith(package_dir + os.sep):
-            raise ImportError(f"{module.__name__} was loaded from {module.__file__!r}, not {package_dir!r}")
-    return law
+
+_WRAPPERS: set[str] = set()  # native wrappers (shared libraries) whose exit clean-up runs at exit
+
+
+def _wrapper_library(resources: str | None) -> str | None:
+    """Path of the FMU's native wrapper on Linux (``binaries/linux64/<model>.so``), else None."""
+    if sys.platform != "linux" or not resources:
+        return None
+    return os.path.join(os.path.dirname(os.path.abspath(resources)), "binaries", "linux64",
+                        MODEL_IDENTIFIER + ".so")
+
+
+def contain_wrapper_exit(resources: str | None) -> None:
+    """Make a Python host's exit run the wrapper's clean-up before C++ destroys its state.
+
+    pythonfmu's Linux wrapper keeps its interpreter handle in a static ``std::shared_ptr``: at
+    ``exit()`` the C++ exit handler destroys it, then the loader's ``_dl_fini`` runs the wrapper's
+    ``finalizePythonInterpreter``, which resets the destroyed pointer again (a use-after-free of a
+    128-byte block, a double free in some memory layouts: ``corrupted double-linked list``) unless
+    the host unloaded the library first (fmi2FreeInstance, then dlclose). Calling
+    ``finalizePythonInterpreter`` from a Python ``atexit`` handler releases it while it is intact;
+    both later calls then see an empty pointer. Done only when the process's main thread finalizes
+    Python (a Python host): in a native host the wrapper finalizes Python itself, from its thread.
+    """
+    path = _wrapper_library(resources)
+    if path is None:
+        return
+    with _LAW_LOCK:
+        if not _WRAPPERS:
+            atexit.register(_finalize_wrappers)
+        _WRAPPERS.add(path)
+
+
+def _finalize_wrappers() -> None:
+    if threading.get_native_id() != os.getpid():  # not the main thread: a native host's exit
+        return
+    for path in sorted(_WRAPPERS):
+        try:  # RTLD_NOLOAD: only a library still loaded (not one the host has already unloaded)
+            library = ctypes.CDLL(path, mode=os.RTLD_NOLOAD | os.RTLD_NOW)
+            library.finalizePythonInterpreter()
+        except (OSError, AttributeError):
+            continue
 
 
 def _finite(value: float) -> float:
@@ -245,7 +273,8 @@ class GranularRheology(Fmi2Slave):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         _move_to_end_of_sys_path(self.resources)
-        self._law = load_law(self.resources)
+        contain_wrapper_exit(self.resources)
+        self._law = load_law()
         defaults = self._default_parameters()
         self._mode = "instantiated"
         self._params_key: tuple[Any, ...] | None = None
@@ -366,16 +395,40 @@ class GranularRheology(Fmi2Slave):
             return 0.0
 
     # -- FMI life cycle ------------------------------------------------------------------------
+    def _out_of_order(self, call: str, allowed: str) -> None:
+        self.log(
+            f"{call} called in the {self._mode} state; FMI 2.0 allows it only {allowed}; the call is ignored",
+            fmi.Fmi2Status.error,
+        )
+
     def enter_initialization_mode(self) -> None:
+        if self._mode != "instantiated":
+            self._out_of_order("fmi2EnterInitializationMode", "after fmi2Instantiate or fmi2Reset")
+            return
         self._mode = "initialization"
         self._stale = True
 
     def exit_initialization_mode(self) -> None:
+        if self._mode != "initialization":
+            self._out_of_order("fmi2ExitInitializationMode", "in initialization mode")
+            return
         self._refresh()
         self._mode = "step"
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._mode != "step":
+            # pythonfmu's wrapper turns False into fmi2Discard: the nearest to fmi2Error it can return
+            self._out_of_order(
+                "fmi2DoStep", "after fmi2ExitInitializationMode and before fmi2Terminate (step mode)"
+            )
+            return False
         return self._refresh()
+
+    def terminate(self) -> None:
+        if self._mode != "step":
+            self._out_of_order("fmi2Terminate", "in step mode")
+            return
+        self._mode = "terminated"
 
     # -- variable access: log misuse instead of raising (an exception would be fmi2Fatal) ------
     def _set(self, kind: str, vrs: list[int], values: list[Any]) -> None:
@@ -383,6 +436,10 @@ class GranularRheology(Fmi2Slave):
             settable = _SETTABLE_BY_KIND.get(kind, {})
             for vr, value in zip(vrs, values, strict=True):
                 name = settable.get(vr)
+                if self._mode == "terminated":
+                    self.log(f"set{kind} after fmi2Terminate is not allowed (FMI 2.0); the value "
+                             f"{value!r} for value reference {vr} is ignored", fmi.Fmi2Status.error)
+                    continue
                 if name is not None and self._mode == "step" and name in _FIXED:
                     self.log(
                         f"parameter {name} is fixed: it can be set only before "
@@ -458,8 +515,9 @@ class GranularRheology(Fmi2Slave):
             values = state["values"]
             for name in INPUTS + PARAMETERS + OUTPUTS:
                 setattr(self, name, values[name])
-            self._mode = str(state["mode"])
-            self._stale = bool(state["stale"])
+            # the life-cycle state is the instance's, not the FMU state's: restoring a state taken
+            # in initialization mode must not make the fixed parameters settable again
+            self._stale = bool(state["stale"]) or state.get("mode") != self._mode
             self._evaluated_at = None
         except Exception as exc:  # noqa: BLE001
             self.log(f"fmi2SetFMUstate: not a state of this FMU ({exc!r})", fmi.Fmi2Status.error)

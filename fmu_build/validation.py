@@ -2,7 +2,8 @@
 
 :func:`validate` returns a list of problems (empty when the FMU is good): FMPy's schema and
 model-structure validation, then the declarations importers rely on (a unit on every Real
-variable, explicit variability, the state capabilities, the law package in the resources).
+variable, explicit variability, the state capabilities, the private law package in the
+resources, the documentation and the licenses).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import zipfile
 from pathlib import Path
 
 from fmu_build import slave
-from fmu_build.build import SLAVE_FILE
+from fmu_build.build import LAW_MODULES, MODULE_PREFIX, PACKAGE_PREFIX
 
 
 def validate(path: str | Path) -> list[str]:
@@ -48,9 +49,14 @@ def validate(path: str | Path) -> list[str]:
             problems.append(f"variable {var.name} has no description")
     with zipfile.ZipFile(fmu) as zf:
         names = set(zf.namelist())
-    for required in (f"resources/{slave.LAW_PACKAGE}/model.py", f"resources/{slave.PARAMETER_FILE}",
-                     f"resources/{SLAVE_FILE}",
-                     "resources/slavemodule.txt"):
-        if required not in names:
-            problems.append(f"{required} is missing from the FMU")
+        entry = zf.read("resources/slavemodule.txt").decode() if "resources/slavemodule.txt" in names else ""
+    package = entry.replace(MODULE_PREFIX, PACKAGE_PREFIX, 1)
+    required = ["resources/slavemodule.txt", f"resources/{entry}.py", f"resources/{slave.PARAMETER_FILE}",
+                f"resources/{package}/slave.py", "documentation/index.html",
+                "documentation/externalDependencies.html", "licenses/LICENSE.txt",
+                "licenses/pythonfmu-LICENSE.txt"]
+    required += [f"resources/{package}/{name}" for name in LAW_MODULES]
+    for name in required:
+        if name not in names:
+            problems.append(f"{name} is missing from the FMU")
     return problems

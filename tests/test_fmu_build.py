@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import ast
+import subprocess
 import sys
 import zipfile
 from pathlib import Path
@@ -14,10 +16,14 @@ from fmpy.validation import validate_fmu
 
 from constitutive.params import BOYER_SUSPENSION, GLASS_BEADS
 from fmu_build import build_fmu, validate
-from fmu_build.build import UNITS, slave_module_name
+from fmu_build.build import LAW_MODULES, UNITS, law_package_name, slave_module_name
 from fmu_build.slave import INPUTS, OUTPUTS, PARAMETERS, VARIABLES
 from granular_rheology.cli import main
 
+#: Top-level modules the FMU's private law may import (standard library, numpy, pythonfmu).
+ALLOWED_IMPORTS = {"__future__", "atexit", "ctypes", "dataclasses", "enum", "importlib", "json", "math",
+                   "numpy", "operator", "os", "pathlib", "pythonfmu", "sys", "threading", "types", "typing",
+                   "functools"}
 #: Values whose 16-digit rendering (pythonfmu's) would not read back as the same double.
 ODD = GLASS_BEADS.replace(mu1=0.1 + 0.2, mu2=0.7000000000000001, I0=1 / 3, name="odd")
 
@@ -105,12 +111,110 @@ def test_start_values_are_the_parameter_set_exactly(tmp_path: Path) -> None:
             assert v.start is None, v.name
 
 
-def test_the_law_package_is_shipped_without_caches(fmu: Path) -> None:
+def test_resources_hold_exactly_the_whitelisted_files(fmu: Path) -> None:
     with zipfile.ZipFile(fmu) as zf:
         names = zf.namelist()
-    assert "resources/constitutive/model.py" in names
-    assert "resources/parameters.json" in names
-    assert not [n for n in names if "__pycache__" in n or "/mct/" in n]
+    package = law_package_name(GLASS_BEADS)
+    law_files = sorted(n.split("/", 2)[2] for n in names if n.startswith(f"resources/{package}/"))
+    assert law_files == sorted(("__init__.py", "slave.py", *LAW_MODULES))
+    own = {n for n in names if n.startswith("resources/") and not n.startswith("resources/pythonfmu/")
+           and not n.startswith(f"resources/{package}/")}
+    assert own == {"resources/slavemodule.txt", "resources/parameters.json",
+                   f"resources/{slave_module_name(GLASS_BEADS)}.py"}
+    assert not [n for n in names if "__pycache__" in n or "/mct/" in n or "resources/constitutive" in n]
+
+
+def test_the_private_law_imports_neither_constitutive_nor_scipy(fmu: Path) -> None:
+    # module-level imports (what loading the law runs); the run without scipy: test_fmu_process.py
+    package = law_package_name(GLASS_BEADS)
+    with zipfile.ZipFile(fmu) as zf:
+        sources = {n: zf.read(n).decode() for n in zf.namelist() if n.startswith(f"resources/{package}/")}
+    for name, source in sources.items():
+        for node in ast.parse(source).body:
+            if isinstance(node, ast.Import):
+                modules = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                modules = [node.module or ""]
+            else:
+                continue
+            for module in modules:
+                top = module.split(".")[0]
+                assert top not in ("constitutive", "scipy"), (name, module)
+                assert top in ALLOWED_IMPORTS or top == package, (name, module)
+
+
+def test_same_inputs_give_a_byte_identical_fmu(fmu: Path, tmp_path: Path) -> None:
+    again = build_fmu(out_dir=tmp_path)
+    assert again.read_bytes() == fmu.read_bytes()
+    other = build_fmu(BOYER_SUSPENSION, tmp_path / "other")
+    guids = {read_model_description(str(f)).guid for f in (fmu, other)}
+    assert len(guids) == 2
+    with zipfile.ZipFile(fmu) as zf:
+        assert {i.date_time for i in zf.infolist()} == {(1980, 1, 1, 0, 0, 0)}
+        assert [i.filename for i in zf.infolist()] == sorted(zf.namelist())
+
+
+def test_documentation_licenses_copyright_and_external_dependency(fmu: Path) -> None:
+    root = _xml(fmu)
+    assert "granular-rheology developers" in root.get("copyright", "")
+    assert root.get("generationDateAndTime") is None
+    assert root.find("CoSimulation").get("needsExecutionTool") == "true"
+    with zipfile.ZipFile(fmu) as zf:
+        index = zf.read("documentation/index.html").decode()
+        external = zf.read("documentation/externalDependencies.html").decode()
+        ours = zf.read("licenses/LICENSE.txt").decode()
+        theirs = zf.read("licenses/pythonfmu-LICENSE.txt").decode()
+    for var in VARIABLES:
+        assert f"<td>{var.name}</td>" in index, var.name
+    for word in ("LD_PRELOAD", "PYTHONHOME", "PYTHONMALLOC=malloc", "numpy", "simulate_fmu"):
+        assert word in index, word
+    assert "numpy" in external and "Python" in external
+    assert ours.startswith("BSD 3-Clause License")
+    assert "MIT" in theirs or "Permission is hereby granted" in theirs
+
+
+def test_min_max_and_quantity_where_they_hold(fmu: Path) -> None:
+    reals = {n.get("name"): n[0] for n in _xml(fmu).iter("ScalarVariable")}
+    assert reals["pressure"].get("min") == "0.0" and reals["pressure"].get("quantity") == "Pressure"
+    assert reals["shear_rate"].get("min") is None  # a negative shear rate is valid
+    assert reals["shear_stress"].get("min") is None
+    assert reals["delta_S"].get("max") == "90.0"
+    assert (reals["regime"].get("min"), reals["regime"].get("max")) == ("0", "10")
+
+
+def test_an_interrupted_build_leaves_the_previous_fmu_intact(fmu: Path, tmp_path: Path, monkeypatch) -> None:
+    out = tmp_path / "out"
+    good = build_fmu(out_dir=out)
+    before = good.read_bytes()
+
+    def broken(*args, **kwargs):
+        raise OSError("disk full (injected)")
+
+    monkeypatch.setattr(zipfile.ZipFile, "writestr", broken)
+    with pytest.raises(OSError, match="injected"):
+        build_fmu(BOYER_SUSPENSION, out)
+    monkeypatch.undo()
+    assert good.read_bytes() == before
+    assert sorted(p.name for p in out.iterdir()) == ["GranularRheology.fmu"]  # no temporary left
+
+
+def test_a_killed_build_never_leaves_an_invalid_fmu(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    build_fmu(out_dir=out)
+    code = (
+        "import os, sys, zipfile\n"
+        "from fmu_build import build_fmu\n"
+        "real = zipfile.ZipFile.writestr\n"
+        "def write(self, info, data, *a, **k):\n"
+        "    real(self, info, data, *a, **k)\n"
+        "    if str(getattr(info, 'filename', info)).startswith('resources/'):\n"
+        "        os.kill(os.getpid(), 9)\n"
+        "zipfile.ZipFile.writestr = write\n"
+        f"build_fmu('boyer-suspension', {str(out)!r})\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=120)
+    assert run.returncode == -9
+    assert validate(out / "GranularRheology.fmu") == []
 
 
 def test_module_name_is_unique_per_parameter_set_and_reproducible() -> None:
@@ -123,6 +227,7 @@ def test_the_build_leaves_sys_path_and_sys_modules_clean(tmp_path: Path) -> None
     build_fmu(None, tmp_path)
     assert sys.path == path_before
     assert not [m for m in sys.modules if m.startswith(slave_module_name(GLASS_BEADS))]
+    assert not [m for m in sys.modules if m.startswith(law_package_name(GLASS_BEADS))]
 
 
 def test_cli_builds_and_validates_with_a_parameter_file(tmp_path: Path, capsys) -> None:

@@ -217,9 +217,11 @@ def test_two_instances_in_one_process_are_independent(unzipped: str) -> None:
 
 def test_the_fmu_uses_its_own_law_and_leaves_the_hosts_alone(instance: Instance, unzipped: str) -> None:
     slave_name = (Path(unzipped) / "resources" / "slavemodule.txt").read_text().strip()
-    law = sys.modules[slave_name + "_impl"].load_law(None)
+    law = sys.modules[slave_name].GranularRheology.__module__
+    law = sys.modules[law].load_law()
     assert law.model is not model
     assert Path(law.model.__file__).parent.parent.name == "resources"
+    assert law.model.__name__.startswith("granular_rheology_law_")
     assert sys.modules["constitutive"] is constitutive
     assert sys.modules["constitutive.model"] is model
     resources = str(Path(unzipped) / "resources")

@@ -1,0 +1,150 @@
+"""The FMU's ``documentation/`` folder: ``index.html`` and ``externalDependencies.html``.
+
+``index.html`` lists the variables (from :data:`fmu_build.slave.VARIABLES`, with the start values
+of the parameter set the FMU was built from), shows an FMPy example and gives the exact recipe a
+native host (a C/C++ program, OpenModelica, ecos, ...) must follow to load this pythonfmu FMU;
+``externalDependencies.html`` names what the FMU needs outside itself (FMI 2.0.3, section 2.3).
+The recipe is checked by ``tests/test_fmu_native_host.py``, which runs it with a C host.
+"""
+
+from __future__ import annotations
+
+import html
+import sys
+
+from constitutive.params import LawParameters
+from fmu_build import slave
+
+#: Python version the slave code needs (pythonfmu's wrapper embeds the host's libpython).
+PYTHON_REQUIRED = "3.11"
+
+_STYLE = (
+    "body{font-family:sans-serif;max-width:60em;margin:2em auto}"
+    "td,th{border:1px solid #ccc;padding:2px 6px}"
+)
+
+
+def _page(title: str, body: str) -> bytes:
+    return (
+        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        f"<title>{html.escape(title)}</title>\n<style>{_STYLE}</style>\n</head>\n<body>\n"
+        f"<h1>{html.escape(title)}</h1>\n{body}</body>\n</html>\n"
+    ).encode()
+
+
+def _start(params: LawParameters, name: str) -> str:
+    if name in slave.PARAMETERS:
+        return str(getattr(params, name))
+    return {"shear_rate": repr(slave.START_SHEAR_RATE), "pressure": repr(slave.START_PRESSURE),
+            "fluid_viscosity": repr(params.fluid_viscosity)}.get(name, "")
+
+
+def _variables_table(params: LawParameters) -> str:
+    rows = ["<tr><th>value reference</th><th>name</th><th>causality</th><th>variability</th>"
+            "<th>type</th><th>unit</th><th>start</th><th>description</th></tr>"]
+    for vr, var in enumerate(slave.VARIABLES):
+        cells = (str(vr), var.name, var.causality, var.variability, var.kind, var.unit or "",
+                 _start(params, var.name), var.description)
+        rows.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells) + "</tr>")
+    return "<table>\n" + "\n".join(rows) + "\n</table>\n"
+
+
+_EXAMPLE = """from fmpy import simulate_fmu
+import numpy as np
+
+# shear-rate ramp at 1 kPa confining pressure; outputs at every communication point
+inputs = np.array([(0.0, 0.01, 1000.0), (1.0, 100.0, 1000.0)],
+                  dtype=[("time", float), ("shear_rate", float), ("pressure", float)])
+result = simulate_fmu("GranularRheology.fmu", stop_time=1.0, output_interval=0.1, input=inputs,
+                      output=["mu", "shear_stress", "inertial_number", "regime"])
+print(result["mu"])
+"""
+
+_RECIPE = """# 1. Python {python} (CPython, built with --enable-shared: it must provide libpython{python}.so)
+#    with numpy installed; this FMU imports nothing else outside itself (no scipy).
+PYHOME=$(python3 -c 'import sys; print(sys.base_prefix)')
+LIBPYTHON=$(python3 -c 'import sysconfig as s; v = s.get_config_var
+print(v("LIBDIR") + "/" + v("INSTSONAME"))')
+SITE=$(python3 -c 'import numpy, os; print(os.path.dirname(os.path.dirname(numpy.__file__)))')
+
+# 2. Run the host with libpython preloaded (the wrapper is not linked against it: without it
+#    dlopen fails with "undefined symbol: _Py_NoneStruct"), the interpreter's home (else it
+#    looks for the standard library next to the host executable), numpy's site-packages, and
+#    PYTHONMALLOC=malloc (see "Exit" below).
+LD_PRELOAD="$LIBPYTHON" PYTHONHOME="$PYHOME" PYTHONPATH="$SITE" PYTHONMALLOC=malloc ./your_host
+"""
+
+
+def index_html(params: LawParameters) -> bytes:
+    """``documentation/index.html`` of the FMU built from ``params``."""
+    body = f"""<p>The granular rheology law of Coquand, Kranz &amp; Sperl ("Granular rheology: a tale of
+three time scales"): the friction coefficient mu(I, Wi) of dry grains (eqmu3) or mu(J, Wi) of
+suspensions (eqReferee), as an FMI 2.0 co-simulation FMU built with pythonfmu. The law is
+algebraic: the outputs follow the inputs at once (direct feedthrough), in SI units. Parameter set
+of this build: <code>{html.escape(params.name)}</code> ({html.escape(params.law)} law).</p>
+
+<h2>Variables</h2>
+{_variables_table(params)}
+<p>Infinite values of the law (Wi when Gamma = 0, I and J at zero pressure, the viscosity at rest
+with a yield stress) are output as {slave.INFINITY_CAP:g}. A negative shear rate reverses the shear
+stress. Bad inputs or parameters (NaN, infinite, negative where a sign is required) make
+<code>fmi2DoStep</code> return <code>fmi2Discard</code>, with an error message naming the variable
+and its value; the outputs keep their last valid values. Parameters are fixed: a value set after
+<code>fmi2ExitInitializationMode</code> is refused with an error message. A call out of order
+(<code>fmi2DoStep</code> before initialization or after <code>fmi2Terminate</code>) is refused with
+an error message (status <code>fmi2Discard</code>: pythonfmu's wrapper cannot return
+<code>fmi2Error</code> from <code>fmi2DoStep</code>).</p>
+
+<h2>Example (FMPy, Python host)</h2>
+<pre>{html.escape(_EXAMPLE)}</pre>
+
+<h2>Native hosts (C, C++, Modelica tools, ecos, OSP cosim, fmusim)</h2>
+<p>This FMU runs Python code: its shared library is pythonfmu's wrapper, which starts a Python
+interpreter inside the host process. A Python host (FMPy, libcosimpy) provides one already.
+A native host must provide it as follows (Linux; the recipe is tested with a C host):</p>
+<pre>{html.escape(_RECIPE.format(python=PYTHON_REQUIRED))}</pre>
+<p><b>Exit.</b> Call <code>fmi2FreeInstance</code> for every instance and unload the library
+(<code>dlclose</code>) before the process exits. pythonfmu's wrapper otherwise destroys its
+interpreter handle twice at exit (a C++ exit handler, then the library's destructor), which crashes
+some hosts at exit (SIGSEGV or an abort in <code>Py_FinalizeEx</code>);
+<code>PYTHONMALLOC=malloc</code> keeps Python's allocator out of that double release. In a Python
+host the FMU contains this itself (it releases the handle from an <code>atexit</code> handler).</p>
+<p><b>Unpack folder.</b> pythonfmu's wrapper decodes only <code>%20</code> in the resource URI:
+unpack the FMU into a folder whose path is ASCII (spaces are fine); a host that passes a
+percent-encoded non-ASCII path makes the wrapper miss its resources.</p>
+<p>Windows: pythonfmu's <code>win64</code> wrapper needs the
+<code>python3{PYTHON_REQUIRED.split(".")[1]}.dll</code> on <code>PATH</code> and
+<code>PYTHONHOME</code> set the same way. There is no macOS binary.
+For a host without Python, build the native FMU of the law instead
+(<code>granular-rheology fmu build --backend native</code>).</p>
+
+<h2>Licenses</h2>
+<p><code>licenses/LICENSE.txt</code> (BSD-3-Clause, this FMU) and
+<code>licenses/pythonfmu-LICENSE.txt</code> (MIT, pythonfmu's wrapper and Python package).</p>
+"""
+    return _page("GranularRheology.fmu", body)
+
+
+def external_dependencies_html() -> bytes:
+    """``documentation/externalDependencies.html``: what the FMU needs outside its archive."""
+    body = f"""<p>This FMU needs, outside its archive (the model description says so with
+<code>needsExecutionTool="true"</code>):</p>
+<ul>
+<li>a CPython {PYTHON_REQUIRED} interpreter loaded in the host process (a Python host) or
+available as a shared library <code>libpython{PYTHON_REQUIRED}.so</code> (a native host: see
+"Native hosts" in <code>index.html</code> for <code>LD_PRELOAD</code>, <code>PYTHONHOME</code>,
+<code>PYTHONPATH</code> and <code>PYTHONMALLOC=malloc</code>);</li>
+<li>numpy (1.24 or newer) importable by that interpreter.</li>
+</ul>
+<p>Everything else (the law, pythonfmu's Python package) is in <code>resources/</code>.
+Built with Python {sys.version_info.major}.{sys.version_info.minor}.</p>
+"""
+    return _page("External dependencies of GranularRheology.fmu", body)
+
+
+def documentation_files(params: LawParameters) -> dict[str, bytes]:
+    """The ``documentation/`` files of the FMU built from ``params``: archive name -> content."""
+    return {
+        "documentation/index.html": index_html(params),
+        "documentation/externalDependencies.html": external_dependencies_html(),
+    }
