@@ -396,3 +396,56 @@ def test_fixed_parameter_cannot_change_after_initialization(instance: Instance) 
     instance.step()
     assert instance.outputs()["mu"] == before
     assert any("mu1" in m and "fixed" in m for _, m in instance.messages)
+
+
+# -- calls out of order (issue 14, item 11) ---------------------------------------------------------
+# pythonfmu's wrapper can return only fmi2OK, fmi2Discard or fmi2Fatal from fmi2DoStep: an out-of-
+# order step is refused with fmi2Discard and an error message (before: fmi2OK, the step was run).
+
+
+def _errors(inst: Instance) -> list[str]:
+    return [m for status, m in inst.messages if status >= 3]
+
+
+def test_do_step_before_initialization_is_refused_with_an_error_message(unzipped: str) -> None:
+    inst = Instance(unzipped)  # in initialization mode
+    try:
+        with pytest.raises(FMICallException, match="discard"):
+            inst.fmu.doStep(0.0, 0.1)
+        assert any("fmi2DoStep" in m and "initialization" in m for m in _errors(inst))
+        inst.fmu.exitInitializationMode()
+        inst.step()  # the life cycle goes on
+    finally:
+        inst.close()
+
+
+def test_do_step_after_terminate_is_refused_with_an_error_message(unzipped: str) -> None:
+    inst = Instance(unzipped)
+    try:
+        inst.fmu.exitInitializationMode()
+        inst.step()
+        inst.fmu.terminate()
+        with pytest.raises(FMICallException, match="discard"):
+            inst.fmu.doStep(0.1, 0.1)
+        assert any("fmi2DoStep" in m and "terminated" in m for m in _errors(inst))
+        inst.set(pressure=10.0)
+        assert any("fmi2Terminate" in m and "ignored" in m for m in _errors(inst))
+    finally:
+        inst.fmu.freeInstance()
+
+
+def test_restoring_a_state_of_initialization_mode_keeps_the_parameters_fixed(unzipped: str) -> None:
+    inst = Instance(unzipped)
+    try:
+        early = inst.fmu.getFMUstate()  # taken in initialization mode
+        inst.fmu.exitInitializationMode()
+        inst.step()
+        mu = inst.outputs()["mu"]
+        inst.fmu.setFMUstate(early)
+        inst.set(mu1=0.05)  # must still be refused: the instance is in step mode
+        inst.step()
+        assert inst.outputs()["mu"] == mu
+        assert any("mu1" in m and "fixed" in m for m in _errors(inst))
+        inst.fmu.freeFMUstate(early)
+    finally:
+        inst.close()
