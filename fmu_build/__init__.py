@@ -13,11 +13,13 @@ from pathlib import Path
 from constitutive.params import LawParameters
 
 
-def build_fmu(params: str | Path | LawParameters | None = None, out_dir: str | Path = ".") -> Path:
+def build_fmu(
+    params: str | Path | LawParameters | None = None, out_dir: str | Path = ".", guard: bool | None = None
+) -> Path:
     """Build ``GranularRheology.fmu`` in ``out_dir`` (defaults from ``params``); return its path."""
     from fmu_build.build import build_fmu as _build
 
-    return _build(params, out_dir)
+    return _build(params, out_dir, guard=guard)
 
 
 def validate(path: str | Path) -> list[str]:

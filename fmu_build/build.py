@@ -29,6 +29,8 @@ import importlib.util
 import math
 import os
 import re
+import shutil
+import subprocess
 import sys
 import tempfile
 import uuid
@@ -51,6 +53,10 @@ PACKAGE_PREFIX = "granular_rheology_law_"
 LAW_MODULES = ("_checks.py", "laws.py", "model.py", "numbers.py", "params.py", "regimes.py")
 #: Time stamp of every zip entry (the earliest a zip can hold), for a reproducible FMU.
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+#: Source of the Linux guard library in front of pythonfmu's wrapper (see :func:`compile_guard`).
+GUARD_SOURCE = Path(__file__).with_name("pythonfmu_guard.c")
+#: File name of pythonfmu's Linux wrapper behind the guard (the guard loads it from its folder).
+GUARD_WRAPPER = "pythonfmu-wrapper.so"
 COPYRIGHT = "Copyright (c) 2026, the granular-rheology developers"
 
 #: The entry module pythonfmu's wrapper imports. pythonfmu 0.6.4-0.7.0's native findClass()
@@ -168,8 +174,30 @@ def _distribution_license(name: str) -> bytes:
     raise ValueError(f"no license file in the installed {name} distribution")
 
 
-def _pythonfmu_files() -> dict[str, bytes]:
-    """pythonfmu's Python package (the slave's base class) and its native wrappers."""
+def compile_guard() -> bytes | None:
+    """The Linux guard library (:data:`GUARD_SOURCE` compiled), or None without a C compiler.
+
+    It stands in front of pythonfmu's wrapper as ``binaries/linux64/GranularRheology.so``: a
+    resource URI decoded in full and checked (a clear error, not a crash, for a folder the wrapper
+    cannot read), fmi2Error for calls out of order, and the exit order of the wrapper's clean-up
+    (see the source's header). Compiled in a temporary folder under a fixed name, stripped: the
+    same compiler gives the same bytes.
+    """
+    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if sys.platform != "linux" or compiler is None:
+        return None
+    with tempfile.TemporaryDirectory(prefix="granular_guard_") as tmp:
+        shutil.copyfile(GUARD_SOURCE, Path(tmp) / GUARD_SOURCE.name)
+        command = [compiler, "-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-s",
+                   "-o", "guard.so", GUARD_SOURCE.name, "-ldl", "-lpthread"]
+        run = subprocess.run(command, cwd=tmp, capture_output=True, text=True, check=False)
+        if run.returncode != 0:
+            raise ValueError(f"compiling {GUARD_SOURCE.name} with {compiler} failed: {run.stderr.strip()}")
+        return (Path(tmp) / "guard.so").read_bytes()
+
+
+def _pythonfmu_files(guard: bool | None) -> dict[str, bytes]:
+    """pythonfmu's Python package (the slave's base class) and its native wrappers (+ the guard)."""
     import pythonfmu
 
     here = Path(pythonfmu.__file__).parent
@@ -179,10 +207,18 @@ def _pythonfmu_files() -> dict[str, bytes]:
         if lib.suffix in (".so", ".dll", ".dylib"):
             platform = lib.relative_to(binaries).parent.as_posix()
             files[f"binaries/{platform}/{MODEL_NAME}{lib.suffix}"] = lib.read_bytes()
+    linux = f"binaries/linux64/{MODEL_NAME}.so"
+    if guard is not False and linux in files:
+        compiled = compile_guard()
+        if compiled is None and guard:
+            raise ValueError("guard=True needs a C compiler (cc, gcc or $CC) on Linux")
+        if compiled is not None:
+            files[f"binaries/linux64/{GUARD_WRAPPER}"] = files[linux]
+            files[linux] = compiled
     return files
 
 
-def fmu_files(law: LawParameters) -> dict[str, bytes]:
+def fmu_files(law: LawParameters, guard: bool | None = None) -> dict[str, bytes]:
     """Every file of the FMU but ``modelDescription.xml``: archive name -> content."""
     package_dir = law_package_dir()
     package = law_package_name(law, package_dir)
@@ -197,7 +233,7 @@ def fmu_files(law: LawParameters) -> dict[str, bytes]:
     for name in LAW_MODULES:
         source = (package_dir / name).read_text(encoding="utf-8")
         files[f"resources/{package}/{name}"] = vendored_source(source, package).encode()
-    files.update(_pythonfmu_files())
+    files.update(_pythonfmu_files(guard))
     files.update(_license_texts())
     from fmu_build import documentation
 
@@ -250,18 +286,22 @@ def content_guid(files: dict[str, bytes], model_description: bytes) -> str:
     return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=5)) + "}"
 
 
-def build_fmu(params: str | Path | LawParameters | None = None, out_dir: str | Path = ".") -> Path:
+def build_fmu(
+    params: str | Path | LawParameters | None = None, out_dir: str | Path = ".", guard: bool | None = None
+) -> Path:
     """Build ``GranularRheology.fmu`` in ``out_dir`` and return its path.
 
     ``params``: a preset name, a parameter file, a :class:`LawParameters` or None (glass beads);
-    it sets the default values of the FMU's parameters. Same inputs, byte-identical FMU. The FMU
+    it sets the default values of the FMU's parameters. ``guard``: put the Linux guard library
+    (:func:`compile_guard`) in front of pythonfmu's wrapper; None (default): when a C compiler is
+    found, False: never, True: always (an error without a compiler). Same inputs, byte-identical FMU. The FMU
     is written to a temporary file in ``out_dir``, then renamed: an existing FMU is replaced
     only by a complete one.
     """
     law = resolve(params)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    files = fmu_files(law)
+    files = fmu_files(law, guard)
     xml = model_description_xml(_raw_model_description(files), law, guid="")
     guid = content_guid(files, xml)
     files["modelDescription.xml"] = model_description_xml(xml, law, guid=guid)

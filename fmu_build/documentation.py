@@ -91,9 +91,20 @@ stress. Bad inputs or parameters (NaN, infinite, negative where a sign is requir
 <code>fmi2DoStep</code> return <code>fmi2Discard</code>, with an error message naming the variable
 and its value; the outputs keep their last valid values. Parameters are fixed: a value set after
 <code>fmi2ExitInitializationMode</code> is refused with an error message. A call out of order
-(<code>fmi2DoStep</code> before initialization or after <code>fmi2Terminate</code>) is refused with
-an error message (status <code>fmi2Discard</code>: pythonfmu's wrapper cannot return
-<code>fmi2Error</code> from <code>fmi2DoStep</code>).</p>
+(<code>fmi2DoStep</code> before initialization or after <code>fmi2Terminate</code>, a
+<code>fmi2Set...</code> after <code>fmi2Terminate</code>) returns <code>fmi2Error</code> with a
+message naming the call and the state (Linux; with pythonfmu's Windows wrapper an out-of-order
+<code>fmi2DoStep</code> returns <code>fmi2Discard</code>: it cannot return <code>fmi2Error</code>).</p>
+
+<h2>Binaries</h2>
+<p><code>binaries/linux64/GranularRheology.so</code> is a small guard library (C, built with this
+FMU) in front of pythonfmu's wrapper <code>binaries/linux64/pythonfmu-wrapper.so</code>: it decodes
+the resource URI in full (pythonfmu decodes only <code>%20</code>) and refuses an unreadable
+resource folder with an error message instead of crashing, enforces the FMI 2.0 call order, and
+makes pythonfmu release its interpreter handle before the C++ exit handlers run (pythonfmu's
+wrapper otherwise frees it twice when a host exits without <code>fmi2FreeInstance</code>: a heap
+corruption at exit). <code>binaries/win64/GranularRheology.dll</code> is pythonfmu's wrapper as
+it is.</p>
 
 <h2>Example (FMPy, Python host)</h2>
 <pre>{html.escape(_EXAMPLE)}</pre>
@@ -104,14 +115,13 @@ interpreter inside the host process. A Python host (FMPy, libcosimpy) provides o
 A native host must provide it as follows (Linux; the recipe is tested with a C host):</p>
 <pre>{html.escape(_RECIPE.format(python=PYTHON_REQUIRED))}</pre>
 <p><b>Exit.</b> Call <code>fmi2FreeInstance</code> for every instance and unload the library
-(<code>dlclose</code>) before the process exits. pythonfmu's wrapper otherwise destroys its
-interpreter handle twice at exit (a C++ exit handler, then the library's destructor), which crashes
-some hosts at exit (SIGSEGV or an abort in <code>Py_FinalizeEx</code>);
-<code>PYTHONMALLOC=malloc</code> keeps Python's allocator out of that double release. In a Python
-host the FMU contains this itself (it releases the handle from an <code>atexit</code> handler).</p>
-<p><b>Unpack folder.</b> pythonfmu's wrapper decodes only <code>%20</code> in the resource URI:
-unpack the FMU into a folder whose path is ASCII (spaces are fine); a host that passes a
-percent-encoded non-ASCII path makes the wrapper miss its resources.</p>
+(<code>dlclose</code>) before the process exits, as FMI 2.0 expects. A host that exits without
+doing so is safe on Linux (the guard runs pythonfmu's clean-up first; in a Python host the slave
+does it from an <code>atexit</code> handler as well); <code>PYTHONMALLOC=malloc</code> keeps
+Python's own allocator out of the way of any host's exit order.</p>
+<p><b>Unpack folder.</b> Any folder on Linux (spaces and non-ASCII names included). With
+pythonfmu's Windows wrapper use a folder whose path is ASCII: it decodes only <code>%20</code> in
+the resource URI.</p>
 <p>Windows: pythonfmu's <code>win64</code> wrapper needs the
 <code>python3{PYTHON_REQUIRED.split(".")[1]}.dll</code> on <code>PATH</code> and
 <code>PYTHONHOME</code> set the same way. There is no macOS binary.
@@ -134,7 +144,7 @@ def external_dependencies_html() -> bytes:
 available as a shared library <code>libpython{PYTHON_REQUIRED}.so</code> (a native host: see
 "Native hosts" in <code>index.html</code> for <code>LD_PRELOAD</code>, <code>PYTHONHOME</code>,
 <code>PYTHONPATH</code> and <code>PYTHONMALLOC=malloc</code>);</li>
-<li>numpy (1.24 or newer) importable by that interpreter.</li>
+<li>numpy (1.26 or newer) importable by that interpreter.</li>
 </ul>
 <p>Everything else (the law, pythonfmu's Python package) is in <code>resources/</code>.
 Built with Python {sys.version_info.major}.{sys.version_info.minor}.</p>

@@ -1,12 +1,11 @@
 """The co-simulation slave of the granular-rheology law: a pythonfmu ``Fmi2Slave``.
 
 This file is the FMU's Python side. The build (:mod:`fmu_build.build`) copies it verbatim into the
-FMU's resources as ``granular_rheology_slave.py``, next to a copy of the ``constitutive`` package,
-the ``parameters.json`` file that holds the default parameter values and a small entry module
-with a name unique to the build, which loads this file under a unique name too. It imports nothing
-of this project at module level: the law is loaded from the FMU's own copy of ``constitutive`` by
-:func:`load_law`, without touching (or being shadowed by) a ``constitutive`` the host process may
-have imported itself.
+FMU's private copy of the law, a package with a name unique to the build, as its module ``slave``;
+the ``parameters.json`` file holds the default parameter values and a small entry module imports
+the slave class. It imports nothing of this project at module level: :func:`load_law` imports the
+law from its own package (the FMU's private copy, or ``constitutive`` in the library), so it
+never touches (nor is shadowed by) a ``constitutive`` the host process may have imported itself.
 
 Behaviour, in FMI terms:
 
@@ -19,6 +18,11 @@ Behaviour, in FMI terms:
   them too (the law is algebraic: direct feedthrough, as the ModelStructure declares).
 * The law's parameters have variability ``fixed``: setting one after
   ``fmi2ExitInitializationMode`` is refused with an error message (the value is ignored).
+* Calls out of order (``fmi2DoStep`` before ``fmi2ExitInitializationMode`` or after
+  ``fmi2Terminate``, ...) are refused with an error message; on Linux the guard library in front of
+  pythonfmu's wrapper (``fmu_build/pythonfmu_guard.c``) returns ``fmi2Error`` for them before they
+  reach this class, which refuses them too (``fmi2Discard`` for a step) where there is no guard.
+  Restoring an FMU state does not change the life-cycle state (the parameters stay fixed).
 * pythonfmu lets a slave return a non-OK status only from ``fmi2DoStep`` (``fmi2Discard``); a
   problem found elsewhere (bad inputs at ``fmi2ExitInitializationMode``, misuse of a variable, a
   state blob that is not this FMU's) is logged as an error and the next ``fmi2DoStep`` is
@@ -425,8 +429,8 @@ class GranularRheology(Fmi2Slave):
         return self._refresh()
 
     def terminate(self) -> None:
-        if self._mode != "step":
-            self._out_of_order("fmi2Terminate", "in step mode")
+        if self._mode not in ("initialization", "step"):  # as the guard (fmu_build/pythonfmu_guard.c)
+            self._out_of_order("fmi2Terminate", "in initialization or step mode")
             return
         self._mode = "terminated"
 

@@ -399,8 +399,10 @@ def test_fixed_parameter_cannot_change_after_initialization(instance: Instance) 
 
 
 # -- calls out of order (issue 14, item 11) ---------------------------------------------------------
-# pythonfmu's wrapper can return only fmi2OK, fmi2Discard or fmi2Fatal from fmi2DoStep: an out-of-
-# order step is refused with fmi2Discard and an error message (before: fmi2OK, the step was run).
+# Before: fmi2OK, the step was run. Now fmi2Error and an error message, from the guard library in
+# front of pythonfmu's wrapper on Linux (fmu_build/pythonfmu_guard.c); without the guard the slave
+# refuses the step with fmi2Discard (pythonfmu's wrapper cannot return fmi2Error from fmi2DoStep).
+STATUS = "error" if sys.platform == "linux" else "discard"
 
 
 def _errors(inst: Instance) -> list[str]:
@@ -410,7 +412,7 @@ def _errors(inst: Instance) -> list[str]:
 def test_do_step_before_initialization_is_refused_with_an_error_message(unzipped: str) -> None:
     inst = Instance(unzipped)  # in initialization mode
     try:
-        with pytest.raises(FMICallException, match="discard"):
+        with pytest.raises(FMICallException, match=STATUS):
             inst.fmu.doStep(0.0, 0.1)
         assert any("fmi2DoStep" in m and "initialization" in m for m in _errors(inst))
         inst.fmu.exitInitializationMode()
@@ -425,11 +427,13 @@ def test_do_step_after_terminate_is_refused_with_an_error_message(unzipped: str)
         inst.fmu.exitInitializationMode()
         inst.step()
         inst.fmu.terminate()
-        with pytest.raises(FMICallException, match="discard"):
+        with pytest.raises(FMICallException, match=STATUS):
             inst.fmu.doStep(0.1, 0.1)
         assert any("fmi2DoStep" in m and "terminated" in m for m in _errors(inst))
-        inst.set(pressure=10.0)
-        assert any("fmi2Terminate" in m and "ignored" in m for m in _errors(inst))
+        if sys.platform == "linux":  # the guard refuses it; the slave alone ignores it (with a message)
+            with pytest.raises(FMICallException, match=STATUS):
+                inst.set(pressure=10.0)
+            assert any("fmi2SetReal" in m and "terminated" in m for m in _errors(inst))
     finally:
         inst.fmu.freeInstance()
 

@@ -1,6 +1,7 @@
 """The pythonfmu FMU where a host process can crash: each case runs in a subprocess.
 
-Threads instantiating at once (issue 14, item 1), a non-ASCII unpack folder (item 2), 1000
+Threads instantiating at once (issue 14, item 1), a non-ASCII unpack folder and unreadable
+resources (item 2), 1000
 instantiate/free cycles (item 10), the exit after a discarded step without fmi2FreeInstance
 (item 13, the heap corruption in pythonfmu's ``finalizePythonInterpreter``), a run without scipy,
 and a C host (no Python in it) following the recipe of the FMU's ``documentation/index.html``.
@@ -106,14 +107,24 @@ def test_unpack_folder_with_a_space_works(fmu: Path, tmp_path: Path) -> None:
     assert run.returncode == 0, run.stderr[-2000:]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "pythonfmu 0.7.0's wrapper decodes only %20 in the resource URI and dereferences a null class "
-    "when it cannot read resources/slavemodule.txt: SIGSEGV before any of the FMU's code runs "
-    "(documented in the FMU's index.html: unpack into an ASCII path)"))
-def test_unpack_folder_with_a_non_ascii_name_does_not_crash(fmu: Path, tmp_path: Path) -> None:
-    folder = extract(str(fmu), unzipdir=str(tmp_path / "unz é"))
+def test_unpack_folder_with_a_non_ascii_name_works(fmu: Path, tmp_path: Path) -> None:
+    # before: SIGSEGV in pythonfmu's wrapper, which decodes only %20 of the resource URI FMPy
+    # passes (file:///.../unz%20%C3%A9/resources) and dereferences a null class when it cannot read
+    # slavemodule.txt; the guard library decodes the URI and hands the wrapper a plain path
+    folder = extract(str(fmu), unzipdir=str(tmp_path / "unz é ü"))
     run = run_python(SESSION, str(fmu), folder)
-    assert run.returncode >= 0, f"the host died with signal {-run.returncode}"
+    assert run.returncode == 0, (run.returncode, run.stderr[-2000:])
+    mu, good = map(float, run.stdout.split()[-2:])
+    assert mu == good == model.evaluate(GLASS_BEADS, 1.0, 500.0, 0.0).mu
+
+
+def test_unreadable_resources_fail_instantiate_with_a_message_not_a_crash(fmu: Path, tmp_path: Path) -> None:
+    folder = Path(extract(str(fmu), unzipdir=str(tmp_path / "broken")))
+    (folder / "resources" / "slavemodule.txt").unlink()  # what the wrapper reads first
+    run = run_python(SESSION, str(fmu), str(folder))
+    assert run.returncode == 1, (run.returncode, run.stderr[-2000:])  # an exception, not a signal
+    assert "Failed to instantiate" in run.stderr
+    assert "cannot read the FMU's resources" in run.stdout and "broken" in run.stdout
 
 
 @pytest.mark.slow

@@ -37,9 +37,10 @@ typedef fmi2Status (*fmi2DoStep_t)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolea
 typedef fmi2Status (*fmi2Terminate_t)(fmi2Component);
 typedef void (*fmi2FreeInstance_t)(fmi2Component);
 
-/* usage: host <unzipped FMU dir> <guid> <steps> <shear rate> <pressure> */
+/* usage: host <unzipped FMU dir> <guid> <steps> <shear rate> <pressure> [exit-early]
+ * exit-early: exit without fmi2FreeInstance and dlclose, as a host that gives up does. */
 int main(int argc, char **argv) {
-    if (argc != 6) return 2;
+    if (argc != 6 && argc != 7) return 2;
     char path[4096], uri[4096];
     snprintf(path, sizeof path, "%s/binaries/linux64/GranularRheology.so", argv[1]);
     snprintf(uri, sizeof uri, "file://%s/resources", argv[1]);
@@ -62,6 +63,8 @@ int main(int argc, char **argv) {
         status |= fmi2GetReal(c, out, 1, &mu);
     }
     printf("status %d mu %.17g\n", status, mu);
+    fflush(stdout);
+    if (argc == 7) exit(status == 0 ? 0 : 5);
     fmi2Terminate(c);
     fmi2FreeInstance(c);
     dlclose(lib);
