@@ -2,9 +2,11 @@
 
 A step is what a master does each communication point: set the inputs, ``fmi2DoStep``, get the
 outputs. The bare FMU has the same inputs and evaluates a one-line formula, so the difference is
-the cost of the law itself. Both FMUs are built and measured in the same run. Usage::
+the cost of the law itself. Both FMUs are built and measured in the same run, with the law FMU
+also built without the Linux guard library (``guard=False``: pythonfmu's wrapper alone), and
+``--compare FMU`` measures another GranularRheology.fmu (an older build, say) in the same run. Usage::
 
-    python benchmarks/bench_fmu.py [--steps N] [--repeat R]
+    python benchmarks/bench_fmu.py [--steps N] [--repeat R] [--compare OLD.fmu]
 """
 
 from __future__ import annotations
@@ -119,22 +121,29 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--repeat", type=int, default=5, help="take the best of this many runs")
+    parser.add_argument("--compare", type=Path, default=None, help="another GranularRheology.fmu to time")
     args = parser.parse_args()
     law_outputs = [n for n in OUTPUTS if n != "regime"]
     assert {v.name for v in VARIABLES} >= {"shear_rate", "pressure"}
     with tempfile.TemporaryDirectory(prefix="bench_fmu_") as tmp:
         law = build_fmu(out_dir=Path(tmp) / "law")
+        unguarded = build_fmu(out_dir=Path(tmp) / "unguarded", guard=False)
         bare = build_bare(Path(tmp) / "bare")
         inputs = ["shear_rate", "pressure"]
-        figures = {}
-        for label, fmu, outs, ints, held in (
+        cases = [
             ("GranularRheology (all outputs)", law, law_outputs, ["regime"], False),
             ("GranularRheology (shear_stress)", law, ["shear_stress"], [], False),
             ("GranularRheology (held inputs)", law, law_outputs, ["regime"], True),
+            ("GranularRheology no guard (all)", unguarded, law_outputs, ["regime"], False),
             ("bare formula", bare, ["shear_stress"], [], False),
-        ):
-            runs = [fmpy_step_cost(fmu, inputs, outs, ints, args.steps, held) for _ in range(args.repeat)]
-            figures[label] = min(runs)
+        ]
+        if args.compare is not None:
+            cases.append(("--compare FMU (all outputs)", args.compare, law_outputs, ["regime"], False))
+        figures = {case[0]: math.inf for case in cases}
+        for repeat in range(args.repeat):  # round robin, order alternating: load drifts hit all alike
+            for label, fmu, outs, ints, held in cases if repeat % 2 else cases[::-1]:
+                cost = fmpy_step_cost(fmu, inputs, outs, ints, args.steps, held)
+                figures[label] = min(figures[label], cost)
         cosim = {
             "GranularRheology": min(libcosim_step_cost(law, inputs, args.steps) for _ in range(args.repeat)),
             "bare formula": min(libcosim_step_cost(bare, inputs, args.steps) for _ in range(args.repeat)),
@@ -148,6 +157,10 @@ def main() -> None:
     for label in [k for k in figures if k.startswith("GranularRheology")]:
         print(f"  FMPy ratio {label} / bare: {figures[label] / bare_s:.2f} (target <= 2)")
     print(f"  libcosim ratio: {cosim['GranularRheology'] / cosim['bare formula']:.2f}")
+    full = figures["GranularRheology (all outputs)"]
+    print(f"  FMPy ratio guard / no guard: {full / figures['GranularRheology no guard (all)']:.3f}")
+    if args.compare is not None:
+        print(f"  FMPy ratio this build / --compare FMU: {full / figures['--compare FMU (all outputs)']:.3f}")
     assert all(math.isfinite(v) for v in figures.values())
 
 

@@ -95,7 +95,10 @@ static void *load_wrapper(char *error, size_t size) {
     return wrapper;
 }
 
-#define INNER(type, name) ((type)dlsym(wrapper, name))
+/* The wrapper's function name as a pointer of type, looked up once (per call site) and kept. */
+#define INNER(type, name) \
+    static __typeof__((type)0) fn; \
+    if (!fn) fn = (type)dlsym(wrapper, name);
 
 /* Log a message; it is passed as the logger's format (as pythonfmu does: many loggers do not format),
  * with every '%' doubled so that a logger that does format prints it as it is. */
@@ -185,7 +188,8 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String 
     snprintf(uri, sizeof uri, "file://%s", path);  /* a path the wrapper reads as it is */
     typedef fmi2Component (*Instantiate)(fmi2String, fmi2Type, fmi2String, fmi2String,
                                          const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
-    g->inner = INNER(Instantiate, "fmi2Instantiate")(name, type, guid, uri, cb, visible, logging);
+    INNER(Instantiate, "fmi2Instantiate")
+    g->inner = fn(name, type, guid, uri, cb, visible, logging);
     if (!g->inner) {
         free(g);
         free(copy);
@@ -201,7 +205,8 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String 
 EXPORT void fmi2FreeInstance(fmi2Component c) {
     Guard *g = c;
     if (!g) return;
-    INNER(void (*)(fmi2Component), "fmi2FreeInstance")(g->inner);
+    INNER(void (*)(fmi2Component), "fmi2FreeInstance")
+    fn(g->inner);
     free(g->name);
     free(g);
 }
@@ -222,16 +227,17 @@ static int out_of_order(Guard *g, const char *call, unsigned mask, const char *a
 EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[]) {
     Guard *g = c;
     UNLESS("fmi2SetDebugLogging", ALL, "")
-    return INNER(fmi2Status (*)(fmi2Component, fmi2Boolean, size_t, const fmi2String *),
-                 "fmi2SetDebugLogging")(g->inner, on, n, cats);
+    INNER(fmi2Status (*)(fmi2Component, fmi2Boolean, size_t, const fmi2String *), "fmi2SetDebugLogging")
+    return fn(g->inner, on, n, cats);
 }
 
 EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol, fmi2Real start,
                                       fmi2Boolean stopDef, fmi2Real stop) {
     Guard *g = c;
     UNLESS("fmi2SetupExperiment", 1u << INSTANTIATED, "after fmi2Instantiate or fmi2Reset")
-    return INNER(fmi2Status (*)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real),
-                 "fmi2SetupExperiment")(g->inner, tolDef, tol, start, stopDef, stop);
+    typedef fmi2Status (*Setup)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real);
+    INNER(Setup, "fmi2SetupExperiment")
+    return fn(g->inner, tolDef, tol, start, stopDef, stop);
 }
 
 static fmi2Status transition(Guard *g, fmi2Status status, LifeCycle next) {
@@ -242,34 +248,37 @@ static fmi2Status transition(Guard *g, fmi2Status status, LifeCycle next) {
 EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     Guard *g = c;
     UNLESS("fmi2EnterInitializationMode", 1u << INSTANTIATED, "after fmi2Instantiate or fmi2Reset")
-    return transition(g, INNER(fmi2Status (*)(fmi2Component), "fmi2EnterInitializationMode")(g->inner),
-                      INITIALIZATION);
+    INNER(fmi2Status (*)(fmi2Component), "fmi2EnterInitializationMode")
+    return transition(g, fn(g->inner), INITIALIZATION);
 }
 
 EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     Guard *g = c;
     UNLESS("fmi2ExitInitializationMode", 1u << INITIALIZATION, "in initialization mode")
-    return transition(g, INNER(fmi2Status (*)(fmi2Component), "fmi2ExitInitializationMode")(g->inner), STEP);
+    INNER(fmi2Status (*)(fmi2Component), "fmi2ExitInitializationMode")
+    return transition(g, fn(g->inner), STEP);
 }
 
 EXPORT fmi2Status fmi2Terminate(fmi2Component c) {
     Guard *g = c;
     /* FMI 2.0 allows it in step mode; accepted in initialization mode too, for hosts that give up there */
     UNLESS("fmi2Terminate", (1u << INITIALIZATION) | (1u << STEP), "in initialization or step mode")
-    return transition(g, INNER(fmi2Status (*)(fmi2Component), "fmi2Terminate")(g->inner), TERMINATED);
+    INNER(fmi2Status (*)(fmi2Component), "fmi2Terminate")
+    return transition(g, fn(g->inner), TERMINATED);
 }
 
 EXPORT fmi2Status fmi2Reset(fmi2Component c) {
     Guard *g = c;
     UNLESS("fmi2Reset", ALL, "")
-    return transition(g, INNER(fmi2Status (*)(fmi2Component), "fmi2Reset")(g->inner), INSTANTIATED);
+    INNER(fmi2Status (*)(fmi2Component), "fmi2Reset")
+    return transition(g, fn(g->inner), INSTANTIATED);
 }
 
 EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
     Guard *g = c;
     UNLESS("fmi2DoStep", 1u << STEP, "after fmi2ExitInitializationMode and before fmi2Terminate")
-    return INNER(fmi2Status (*)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean), "fmi2DoStep")(g->inner, t, h,
-                                                                                              noSetPrior);
+    INNER(fmi2Status (*)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean), "fmi2DoStep")
+    return fn(g->inner, t, h, noSetPrior);
 }
 
 #define SETTABLE ((1u << INSTANTIATED) | (1u << INITIALIZATION) | (1u << STEP))
@@ -277,8 +286,8 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolea
     EXPORT fmi2Status fname(fmi2Component c, const fmi2ValueReference vr[], size_t n, type value[]) { \
         Guard *g = c; \
         UNLESS(#fname, mask, allowed) \
-        return INNER(fmi2Status (*)(fmi2Component, const fmi2ValueReference *, size_t, type *), #fname)( \
-            g->inner, vr, n, value); \
+        INNER(fmi2Status (*)(fmi2Component, const fmi2ValueReference *, size_t, type *), #fname) \
+        return fn(g->inner, vr, n, value); \
     }
 ACCESS(fmi2GetReal, fmi2Real, ALL, "")
 ACCESS(fmi2GetInteger, fmi2Integer, ALL, "")
@@ -292,32 +301,37 @@ ACCESS(fmi2SetString, const fmi2String, SETTABLE, "before fmi2Terminate")
 EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
     Guard *g = c;
     UNLESS("fmi2GetFMUstate", ALL, "")
-    return INNER(fmi2Status (*)(fmi2Component, fmi2FMUstate *), "fmi2GetFMUstate")(g->inner, state);
+    INNER(fmi2Status (*)(fmi2Component, fmi2FMUstate *), "fmi2GetFMUstate")
+    return fn(g->inner, state);
 }
 
 EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     Guard *g = c;
     UNLESS("fmi2SetFMUstate", ALL, "")
-    return INNER(fmi2Status (*)(fmi2Component, fmi2FMUstate), "fmi2SetFMUstate")(g->inner, state);
+    INNER(fmi2Status (*)(fmi2Component, fmi2FMUstate), "fmi2SetFMUstate")
+    return fn(g->inner, state);
 }
 
 EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
     Guard *g = c;
     UNLESS("fmi2FreeFMUstate", ALL, "")
-    return INNER(fmi2Status (*)(fmi2Component, fmi2FMUstate *), "fmi2FreeFMUstate")(g->inner, state);
+    INNER(fmi2Status (*)(fmi2Component, fmi2FMUstate *), "fmi2FreeFMUstate")
+    return fn(g->inner, state);
 }
 
 EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
     Guard *g = c;
     UNLESS("fmi2SerializedFMUstateSize", ALL, "")
-    return INNER(fmi2Status (*)(fmi2Component, fmi2FMUstate, size_t *), "fmi2SerializedFMUstateSize")(
+    INNER(fmi2Status (*)(fmi2Component, fmi2FMUstate, size_t *), "fmi2SerializedFMUstateSize")
+    return fn(
         g->inner, state, size);
 }
 
 EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
     Guard *g = c;
     UNLESS("fmi2SerializeFMUstate", ALL, "")
-    return INNER(fmi2Status (*)(fmi2Component, fmi2FMUstate, fmi2Byte *, size_t), "fmi2SerializeFMUstate")(
+    INNER(fmi2Status (*)(fmi2Component, fmi2FMUstate, fmi2Byte *, size_t), "fmi2SerializeFMUstate")
+    return fn(
         g->inner, state, bytes, size);
 }
 
@@ -325,8 +339,8 @@ EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[
                                           fmi2FMUstate *state) {
     Guard *g = c;
     UNLESS("fmi2DeSerializeFMUstate", ALL, "")
-    return INNER(fmi2Status (*)(fmi2Component, const fmi2Byte *, size_t, fmi2FMUstate *),
-                 "fmi2DeSerializeFMUstate")(g->inner, bytes, size, state);
+    INNER(fmi2Status (*)(fmi2Component, const fmi2Byte *, size_t, fmi2FMUstate *), "fmi2DeSerializeFMUstate")
+    return fn(g->inner, bytes, size, state);
 }
 
 EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
@@ -334,40 +348,45 @@ EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueR
                                                fmi2Real dz[]) {
     Guard *g = c;
     UNLESS("fmi2GetDirectionalDerivative", ALL, "")
-    return INNER(fmi2Status (*)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2ValueReference *,
-                                size_t, const fmi2Real *, fmi2Real *),
-                 "fmi2GetDirectionalDerivative")(g->inner, u, nu, z, nz, dv, dz);
+    typedef fmi2Status (*Derivative)(fmi2Component, const fmi2ValueReference *, size_t,
+                                     const fmi2ValueReference *, size_t, const fmi2Real *, fmi2Real *);
+    INNER(Derivative, "fmi2GetDirectionalDerivative")
+    return fn(g->inner, u, nu, z, nz, dv, dz);
 }
 
 EXPORT fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                               const fmi2Integer order[], const fmi2Real value[]) {
     Guard *g = c;
     UNLESS("fmi2SetRealInputDerivatives", SETTABLE, "before fmi2Terminate")
-    return INNER(fmi2Status (*)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Integer *,
-                                const fmi2Real *),
-                 "fmi2SetRealInputDerivatives")(g->inner, vr, n, order, value);
+    typedef fmi2Status (*SetDerivatives)(fmi2Component, const fmi2ValueReference *, size_t,
+                                         const fmi2Integer *, const fmi2Real *);
+    INNER(SetDerivatives, "fmi2SetRealInputDerivatives")
+    return fn(g->inner, vr, n, order, value);
 }
 
 EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                                const fmi2Integer order[], fmi2Real value[]) {
     Guard *g = c;
     UNLESS("fmi2GetRealOutputDerivatives", ALL, "")
-    return INNER(fmi2Status (*)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Integer *,
-                                fmi2Real *),
-                 "fmi2GetRealOutputDerivatives")(g->inner, vr, n, order, value);
+    typedef fmi2Status (*GetDerivatives)(fmi2Component, const fmi2ValueReference *, size_t,
+                                         const fmi2Integer *, fmi2Real *);
+    INNER(GetDerivatives, "fmi2GetRealOutputDerivatives")
+    return fn(g->inner, vr, n, order, value);
 }
 
 EXPORT fmi2Status fmi2CancelStep(fmi2Component c) {
     Guard *g = c;
     UNLESS("fmi2CancelStep", ALL, "")
-    return INNER(fmi2Status (*)(fmi2Component), "fmi2CancelStep")(g->inner);
+    INNER(fmi2Status (*)(fmi2Component), "fmi2CancelStep")
+    return fn(g->inner);
 }
 
 #define STATUS(fname, type) \
     EXPORT fmi2Status fname(fmi2Component c, const fmi2StatusKind kind, type *value) { \
         Guard *g = c; \
         UNLESS(#fname, ALL, "") \
-        return INNER(fmi2Status (*)(fmi2Component, const fmi2StatusKind, type *), #fname)(g->inner, kind, value); \
+        INNER(fmi2Status (*)(fmi2Component, const fmi2StatusKind, type *), #fname) \
+        return fn(g->inner, kind, value); \
     }
 STATUS(fmi2GetStatus, fmi2Status)
 STATUS(fmi2GetRealStatus, fmi2Real)
