@@ -16,7 +16,7 @@ from fmpy.validation import validate_fmu
 
 from constitutive.params import BOYER_SUSPENSION, GLASS_BEADS
 from fmu_build import build_fmu, validate
-from fmu_build.build import LAW_MODULES, UNITS, law_package_name, slave_module_name
+from fmu_build.build import GUARD_WRAPPER, LAW_MODULES, UNITS, law_package_name, slave_module_name
 from fmu_build.slave import INPUTS, OUTPUTS, PARAMETERS, VARIABLES
 from granular_rheology.cli import main
 
@@ -253,3 +253,19 @@ def test_model_description_carries_the_distribution_version(tmp_path) -> None:
 
     md = read_model_description(str(build_fmu(None, tmp_path)))
     assert md.version == constitutive.__version__
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="the guard is a Linux library")
+def test_the_guard_stands_in_front_of_pythonfmus_wrapper(fmu: Path, tmp_path: Path) -> None:
+    import pythonfmu
+
+    stock = (Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64").glob("*.so")
+    stock_bytes = next(iter(stock)).read_bytes()
+    with zipfile.ZipFile(fmu) as zf:
+        assert zf.read(f"binaries/linux64/{GUARD_WRAPPER}") == stock_bytes
+        assert zf.read("binaries/linux64/GranularRheology.so") != stock_bytes
+    plain = build_fmu(out_dir=tmp_path, guard=False)
+    with zipfile.ZipFile(plain) as zf:
+        assert zf.read("binaries/linux64/GranularRheology.so") == stock_bytes
+        assert f"binaries/linux64/{GUARD_WRAPPER}" not in zf.namelist()
+    assert validate(plain) == []

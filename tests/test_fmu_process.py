@@ -168,9 +168,15 @@ def test_exit_without_free_instance_after_a_discarded_step_is_clean(fmu: Path, u
 
 @pytest.mark.slow
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="needs valgrind")
-def test_exit_without_free_instance_has_no_invalid_access_under_valgrind(fmu: Path, unzipped: str) -> None:
+@pytest.mark.parametrize("guard", [True, False], ids=["guard", "slave-atexit-only"])
+def test_exit_without_free_instance_has_no_invalid_access_under_valgrind(
+    guard: bool, tmp_path_factory: pytest.TempPathFactory
+) -> None:
     # before: "Invalid read of size 4 at finalizePythonInterpreter" of the 128-byte block that
-    # pythonfmu::createInstance allocated and a C++ exit handler had freed (issue 14, item 13)
+    # pythonfmu::createInstance allocated and a C++ exit handler had freed (issue 14, item 13);
+    # contained twice: by the guard's atexit handler and by the slave's (checked alone here too)
+    fmu = build_fmu(out_dir=tmp_path_factory.mktemp("valgrind"), guard=guard)
+    unzipped = extract(str(fmu), unzipdir=str(tmp_path_factory.mktemp("valgrind_unzipped")))
     run = subprocess.run(["valgrind", "--error-limit=no", sys.executable, "-c", SESSION, str(fmu), unzipped],
                          capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-3000:]
@@ -220,8 +226,8 @@ def test_a_c_host_runs_the_fmu_with_the_documented_recipe(fmu: Path, unzipped: s
         "PYTHONPATH": str(Path(numpy.__file__).parent.parent),
         "PYTHONMALLOC": "malloc",
     }
-    for _ in range(3):
-        run = subprocess.run(args, capture_output=True, text=True, timeout=300, env={**env, **recipe})
-        assert run.returncode == 0, (run.returncode, run.stderr[-2000:])
+    for extra in ([], [], ["exit-early"], ["exit-early"]):  # exit-early: no fmi2FreeInstance, no dlclose
+        run = subprocess.run(args + extra, capture_output=True, text=True, timeout=300, env={**env, **recipe})
+        assert run.returncode == 0, (extra, run.returncode, run.stderr[-2000:])
         status, mu = run.stdout.split()[1], float(run.stdout.split()[3])
         assert status == "0" and mu == model.evaluate(GLASS_BEADS, 1.0, 500.0, 0.0).mu
