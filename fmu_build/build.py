@@ -237,7 +237,8 @@ def fmu_files(law: LawParameters, guard: bool | None = None) -> dict[str, bytes]
     files.update(_license_texts())
     from fmu_build import documentation
 
-    files.update(documentation.documentation_files(law))
+    guarded = f"binaries/linux64/{GUARD_WRAPPER}" in files
+    files.update(documentation.documentation_files(law, guarded))
     return files
 
 

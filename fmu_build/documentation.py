@@ -75,21 +75,7 @@ LD_PRELOAD="$LIBPYTHON" PYTHONHOME="$PYHOME" PYTHONPATH="$SITE" PYTHONMALLOC=mal
 """
 
 
-def index_html(params: LawParameters) -> bytes:
-    """``documentation/index.html`` of the FMU built from ``params``."""
-    body = f"""<p>The granular rheology law of Coquand, Kranz &amp; Sperl ("Granular rheology: a tale of
-three time scales"): the friction coefficient mu(I, Wi) of dry grains (eqmu3) or mu(J, Wi) of
-suspensions (eqReferee), as an FMI 2.0 co-simulation FMU built with pythonfmu. The law is
-algebraic: the outputs follow the inputs at once (direct feedthrough), in SI units. Parameter set
-of this build: <code>{html.escape(params.name)}</code> ({html.escape(params.law)} law).</p>
-
-<h2>Variables</h2>
-{_variables_table(params)}
-<p>Infinite values of the law (Wi when Gamma = 0, I and J at zero pressure, the viscosity at rest
-with a yield stress) are output as {slave.INFINITY_CAP:g}. A negative shear rate reverses the shear
-stress. Bad inputs or parameters (NaN, infinite, negative where a sign is required) make
-<code>fmi2DoStep</code> return <code>fmi2Discard</code>, with an error message naming the variable
-and its value; the outputs keep their last valid values. Parameters are fixed: a value set after
+_GUARDED_MID = """\
 <code>fmi2ExitInitializationMode</code> is refused with an error message. A call out of order
 (<code>fmi2DoStep</code> before initialization or after <code>fmi2Terminate</code>, a
 <code>fmi2Set...</code> after <code>fmi2Terminate</code>) returns <code>fmi2Error</code> with a
@@ -106,14 +92,20 @@ wrapper otherwise frees it twice when a host exits without <code>fmi2FreeInstanc
 corruption at exit). <code>binaries/win64/GranularRheology.dll</code> is pythonfmu's wrapper as
 it is.</p>
 
-<h2>Example (FMPy, Python host)</h2>
-<pre>{html.escape(_EXAMPLE)}</pre>
+"""
 
-<h2>Native hosts (C, C++, Modelica tools, ecos, OSP cosim, fmusim)</h2>
-<p>This FMU runs Python code: its shared library is pythonfmu's wrapper, which starts a Python
-interpreter inside the host process. A Python host (FMPy, libcosimpy) provides one already.
-A native host must provide it as follows (Linux; the recipe is tested with a C host):</p>
-<pre>{html.escape(_RECIPE.format(python=PYTHON_REQUIRED))}</pre>
+_PLAIN_MID = """\
+<code>fmi2ExitInitializationMode</code> is refused with an error message. A call out of order
+(<code>fmi2DoStep</code> before initialization or after <code>fmi2Terminate</code>) is refused with
+an error message and <code>fmi2Discard</code> (pythonfmu's wrapper cannot return
+<code>fmi2Error</code> from <code>fmi2DoStep</code>).</p>
+
+<h2>Binaries</h2>
+<p>pythonfmu's wrappers as they are (this FMU was built without the Linux guard library).</p>
+
+"""
+
+_GUARDED_EXIT = """\
 <p><b>Exit.</b> Call <code>fmi2FreeInstance</code> for every instance and unload the library
 (<code>dlclose</code>) before the process exits, as FMI 2.0 expects. A host that exits without
 doing so is safe on Linux (the guard runs pythonfmu's clean-up first; in a Python host the slave
@@ -122,7 +114,53 @@ Python's own allocator out of the way of any host's exit order.</p>
 <p><b>Unpack folder.</b> Any folder on Linux (spaces and non-ASCII names included). With
 pythonfmu's Windows wrapper use a folder whose path is ASCII: it decodes only <code>%20</code> in
 the resource URI.</p>
-<p>Windows: pythonfmu's <code>win64</code> wrapper needs the
+"""
+
+_PLAIN_EXIT = """\
+<p><b>Exit.</b> Call <code>fmi2FreeInstance</code> for every instance and unload the library
+(<code>dlclose</code>) before the process exits: pythonfmu's wrapper otherwise destroys its
+interpreter handle twice at exit (a C++ exit handler, then the library's destructor), which
+crashes some hosts (SIGSEGV or an abort in <code>Py_FinalizeEx</code>);
+<code>PYTHONMALLOC=malloc</code> makes that less likely. In a Python host the slave releases the
+handle first from an <code>atexit</code> handler.</p>
+<p><b>Unpack folder.</b> pythonfmu's wrapper decodes only <code>%20</code> in the resource URI:
+unpack the FMU into a folder whose path is ASCII (spaces are fine).</p>
+"""
+
+
+def _life_cycle_and_binaries(guarded: bool) -> str:
+    return _GUARDED_MID if guarded else _PLAIN_MID
+
+
+def _exit_and_unpack(guarded: bool) -> str:
+    return _GUARDED_EXIT if guarded else _PLAIN_EXIT
+
+
+def index_html(params: LawParameters, guarded: bool = True) -> bytes:
+    """``documentation/index.html`` of the FMU built from ``params`` (``guarded``: with the guard)."""
+    body = f"""<p>The granular rheology law of Coquand, Kranz &amp; Sperl ("Granular rheology: a tale of
+three time scales"): the friction coefficient mu(I, Wi) of dry grains (eqmu3) or mu(J, Wi) of
+suspensions (eqReferee), as an FMI 2.0 co-simulation FMU built with pythonfmu. The law is
+algebraic: the outputs follow the inputs at once (direct feedthrough), in SI units. Parameter set
+of this build: <code>{html.escape(params.name)}</code> ({html.escape(params.law)} law).</p>
+
+<h2>Variables</h2>
+{_variables_table(params)}
+<p>Infinite values of the law (Wi when Gamma = 0, I and J at zero pressure, the viscosity at rest
+with a yield stress) are output as {slave.INFINITY_CAP:g}. A negative shear rate reverses the shear
+stress. Bad inputs or parameters (NaN, infinite, negative where a sign is required) make
+<code>fmi2DoStep</code> return <code>fmi2Discard</code>, with an error message naming the variable
+and its value; the outputs keep their last valid values. Parameters are fixed: a value set after
+{_life_cycle_and_binaries(guarded)}<h2>Example (FMPy, Python host)</h2>
+<pre>{html.escape(_EXAMPLE)}</pre>
+
+<h2>Native hosts (C, C++, Modelica tools, ecos, OSP cosim, fmusim)</h2>
+<p>This FMU runs Python code: its shared library is pythonfmu's wrapper (on Linux behind the
+guard, when present), which starts a Python
+interpreter inside the host process. A Python host (FMPy, libcosimpy) provides one already.
+A native host must provide it as follows (Linux; the recipe is tested with a C host):</p>
+<pre>{html.escape(_RECIPE.format(python=PYTHON_REQUIRED))}</pre>
+{_exit_and_unpack(guarded)}<p>Windows: pythonfmu's <code>win64</code> wrapper needs the
 <code>python3{PYTHON_REQUIRED.split(".")[1]}.dll</code> on <code>PATH</code> and
 <code>PYTHONHOME</code> set the same way. There is no macOS binary.
 For a host without Python, build the native FMU of the law instead
@@ -152,9 +190,9 @@ Built with Python {sys.version_info.major}.{sys.version_info.minor}.</p>
     return _page("External dependencies of GranularRheology.fmu", body)
 
 
-def documentation_files(params: LawParameters) -> dict[str, bytes]:
+def documentation_files(params: LawParameters, guarded: bool = True) -> dict[str, bytes]:
     """The ``documentation/`` files of the FMU built from ``params``: archive name -> content."""
     return {
-        "documentation/index.html": index_html(params),
+        "documentation/index.html": index_html(params, guarded),
         "documentation/externalDependencies.html": external_dependencies_html(),
     }
