@@ -1,9 +1,10 @@
 """The FMI 2.0 co-simulation FMU of the granular-rheology law, built with pythonfmu.
 
 ``build_fmu(params=None, out_dir=".")`` builds ``GranularRheology.fmu`` (the slave is
-:mod:`fmu_build.slave`, the build and its model-description fixes :mod:`fmu_build.build`);
-``validate(path)`` lists the problems FMPy and this package's own checks find in it
-(:mod:`fmu_build.validation`).
+:mod:`fmu_build.slave`, the build, its model-description fixes and the Linux guard library
+``pythonfmu_guard.c`` :mod:`fmu_build.build`, the FMU's ``documentation/``
+:mod:`fmu_build.documentation`); ``validate(path)`` lists the problems FMPy and this package's own
+checks find in it (:mod:`fmu_build.validation`).
 """
 
 from __future__ import annotations
