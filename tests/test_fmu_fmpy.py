@@ -217,9 +217,11 @@ def test_two_instances_in_one_process_are_independent(unzipped: str) -> None:
 
 def test_the_fmu_uses_its_own_law_and_leaves_the_hosts_alone(instance: Instance, unzipped: str) -> None:
     slave_name = (Path(unzipped) / "resources" / "slavemodule.txt").read_text().strip()
-    law = sys.modules[slave_name + "_impl"].load_law(None)
+    law = sys.modules[slave_name].GranularRheology.__module__
+    law = sys.modules[law].load_law()
     assert law.model is not model
     assert Path(law.model.__file__).parent.parent.name == "resources"
+    assert law.model.__name__.startswith("granular_rheology_law_")
     assert sys.modules["constitutive"] is constitutive
     assert sys.modules["constitutive.model"] is model
     resources = str(Path(unzipped) / "resources")
@@ -394,3 +396,60 @@ def test_fixed_parameter_cannot_change_after_initialization(instance: Instance) 
     instance.step()
     assert instance.outputs()["mu"] == before
     assert any("mu1" in m and "fixed" in m for _, m in instance.messages)
+
+
+# -- calls out of order (issue 14, item 11) ---------------------------------------------------------
+# Before: fmi2OK, the step was run. Now fmi2Error and an error message, from the guard library in
+# front of pythonfmu's wrapper on Linux (fmu_build/pythonfmu_guard.c); without the guard the slave
+# refuses the step with fmi2Discard (pythonfmu's wrapper cannot return fmi2Error from fmi2DoStep).
+STATUS = "error" if sys.platform == "linux" else "discard"
+
+
+def _errors(inst: Instance) -> list[str]:
+    return [m for status, m in inst.messages if status >= 3]
+
+
+def test_do_step_before_initialization_is_refused_with_an_error_message(unzipped: str) -> None:
+    inst = Instance(unzipped)  # in initialization mode
+    try:
+        with pytest.raises(FMICallException, match=STATUS):
+            inst.fmu.doStep(0.0, 0.1)
+        assert any("fmi2DoStep" in m and "initialization" in m for m in _errors(inst))
+        inst.fmu.exitInitializationMode()
+        inst.step()  # the life cycle goes on
+    finally:
+        inst.close()
+
+
+def test_do_step_after_terminate_is_refused_with_an_error_message(unzipped: str) -> None:
+    inst = Instance(unzipped)
+    try:
+        inst.fmu.exitInitializationMode()
+        inst.step()
+        inst.fmu.terminate()
+        with pytest.raises(FMICallException, match=STATUS):
+            inst.fmu.doStep(0.1, 0.1)
+        assert any("fmi2DoStep" in m and "terminated" in m for m in _errors(inst))
+        if sys.platform == "linux":  # the guard refuses it; the slave alone ignores it (with a message)
+            with pytest.raises(FMICallException, match=STATUS):
+                inst.set(pressure=10.0)
+            assert any("fmi2SetReal" in m and "terminated" in m for m in _errors(inst))
+    finally:
+        inst.fmu.freeInstance()
+
+
+def test_restoring_a_state_of_initialization_mode_keeps_the_parameters_fixed(unzipped: str) -> None:
+    inst = Instance(unzipped)
+    try:
+        early = inst.fmu.getFMUstate()  # taken in initialization mode
+        inst.fmu.exitInitializationMode()
+        inst.step()
+        mu = inst.outputs()["mu"]
+        inst.fmu.setFMUstate(early)
+        inst.set(mu1=0.05)  # must still be refused: the instance is in step mode
+        inst.step()
+        assert inst.outputs()["mu"] == mu
+        assert any("mu1" in m and "fixed" in m for m in _errors(inst))
+        inst.fmu.freeFMUstate(early)
+    finally:
+        inst.close()
