@@ -43,6 +43,36 @@ def test_f1_model_matches_bessel_closed_form_to_1e_5_over_the_whole_grid():
     assert f1_max_error(2048) < 1e-5
 
 
+def test_f1_critical_correlator_at_the_default_block_is_within_1e_6_of_bessel():
+    # issue 12: the Fuchs-Goetze-Hofacker-Latz (1991) scheme reaches 5.6e-7 at N = 512
+    # (t_max = 1e8); the first-order pairing gave 2.0e-5
+    assert f1_max_error(512, t_max=1e8) <= 1e-6
+
+
+def test_f1_scheme_is_second_order_from_256_to_2048():
+    # measured order log2(e(N)/e(2N)) ~ 2 on every doubling of the block (issue 12)
+    errors = [f1_max_error(n, t_max=1e8) for n in (256, 512, 1024, 2048)]
+    orders = [math.log2(a / b) for a, b in zip(errors[:-1], errors[1:], strict=True)]
+    assert min(orders) > 1.9, orders
+    assert math.log2(errors[0] / errors[-1]) / 3 == pytest.approx(2.0, abs=0.1)
+
+
+@pytest.mark.parametrize("dynamics", ["brownian", "newtonian"])
+def test_tau_alpha_near_the_f12_transition_is_converged_at_the_default_block(dynamics):
+    # F12 at v2 = 2 (lambda = 1/sqrt 2), separation -1e-4 below the glass line: tau_alpha at
+    # N = 512 within 0.05 % of its N -> inf value, extrapolated (Richardson, second order) from
+    # N = 1024 and 2048 (issue 12: the first-order scheme was off by 0.4-0.7 %)
+    lam = 1 / math.sqrt(2.0)
+    v1 = 2 * math.sqrt(2.0) - 2.0 - 1e-4 * lam / (1 - lam)
+    tau = {
+        n: solve_correlator(v1, 2.0, dynamics=dynamics, n_block=n, t_max=1e14).tau_alpha
+        for n in (512, 1024, 2048)
+    }
+    assert 1e8 < tau[512] < 1e10  # the alpha time is long: close to the transition
+    tau_inf = tau[2048] + (tau[2048] - tau[1024]) / 3.0
+    assert abs(tau[512] / tau_inf - 1.0) < 5e-4
+
+
 def test_f1_error_decreases_as_block_size_doubles():
     e256, e512, e1024 = (f1_max_error(n, t_max=1e4) for n in (256, 512, 1024))
     assert e512 < e256 / 1.8

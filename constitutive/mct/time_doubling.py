@@ -16,16 +16,28 @@ envelope ``e`` chosen by code (see :class:`KernelForm`). Every schematic kernel 
 
 Numerics. The unknown is stored as ``U = 1 - F`` (which obeys the same equation with the
 right-hand side ``gamma`` and ``U(0) = 0``), so that the tiny early-time deviations from 1
-(``~ gamma t^2/2`` at ``t = 1e-9``) are not lost to round-off. With ``tbar = t_{i//2}`` the
-memory integral is split as
+(``~ gamma t^2/2`` at ``t = 1e-9``) are not lost to round-off. With ``tbar = t_{ibar}``,
+``ibar = i//2``, the memory integral is split at ``tbar`` and each part is written so that the
+*difference* falls on the late-time function and the *interval mean* on the early-time one
+(Fuchs, Goetze, Hofacker & Latz 1991):
 
-    C_i = sum_{k=1}^{ibar} (U_k - U_{k-1}) dK_{i-k+1} + sum_{k=1}^{i-ibar} (K_k - K_{k-1}) dU_{i-k+1}
-          + K_0 U_i - K_{i-ibar} U_{ibar}
+    C_i = K_{i-ibar} U_{ibar} + sum_{k=1}^{ibar} dU_k (K_{i-k+1} - K_{i-k})
+                              + sum_{k=1}^{i-ibar} dK_k (U_{i-k+1} - U_{i-k})
 
-with the interval means ``dX_j = (1/h) int_{t_{j-1}}^{t_j} X dt`` (trapezoid on the finest block,
-exact averages under decimation). Derivatives are second-order backward differences. The implicit
-equation for ``U_i`` is solved by Newton's method; failure to converge within ``max_iterations``
-raises :class:`ConvergenceError`.
+(the first sum is ``int_0^tbar K(t-s) U'(s) ds`` integrated by parts, the second
+``int_0^{t-tbar} K(s) U'(t-s) ds``), with the interval means ``dX_j = (1/h) int_{t_{j-1}}^{t_j} X dt``
+(trapezoid on the finest block, exact averages of those under decimation). The early-time
+function varies fastest, and its means are what survive decimation exactly, so this pairing keeps
+the scheme second order across doublings (the reverse pairing is only first order). Derivatives
+are second-order backward differences. The implicit equation for ``U_i`` (its ``k = 1`` terms
+hold ``U_i`` and ``K_i``) is solved by Newton's method; failure to converge within
+``max_iterations`` raises :class:`constitutive.errors.ConvergenceError` (re-exported here).
+
+Accuracy: second order in the block size. For the critical F1 correlator (``v1 = 1``, Brownian,
+closed form ``exp(-2t)(I0(2t) + I1(2t))``) the maximum error over ``t`` from 1e-9 to 1e8 is
+2.2e-6, 5.6e-7, 1.4e-7, 3.5e-8 at ``n_block`` 256, 512 (the default), 1024, 2048; near the F12
+transition (separation -1e-4) the default ``n_block = 512`` puts ``tau_alpha`` within 2e-4
+(relative) of its ``n_block -> inf`` limit (tests/test_mct_solver.py).
 """
 
 from __future__ import annotations
@@ -38,6 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from constitutive import _checks as chk
+from constitutive.errors import ConvergenceError
 
 #: Envelope codes understood by the compiled core.
 ENVELOPE_CONSTANT = 0  # e(t) = 1
@@ -45,9 +58,16 @@ ENVELOPE_LORENTZIAN = 1  # e(t) = 1/(1 + (t/s)^2)
 ENVELOPE_GAUSSIAN = 2  # e(t) = exp(-(t/s)^2)
 ENVELOPE_EXPONENTIAL = 3  # e(t) = exp(-t/s)
 
-
-class ConvergenceError(RuntimeError):
-    """The implicit step of the time-doubling scheme did not converge."""
+__all__ = [
+    "ENVELOPE_CONSTANT",
+    "ENVELOPE_EXPONENTIAL",
+    "ENVELOPE_GAUSSIAN",
+    "ENVELOPE_LORENTZIAN",
+    "ConvergenceError",
+    "KernelForm",
+    "TimeDoublingSolver",
+    "solve_canonical",
+]
 
 
 @dataclass(frozen=True)
@@ -173,11 +193,13 @@ def _solve_core(
             ibar = i // 2
             d = alpha * (-5.0 * U[i - 1] + 4.0 * U[i - 2] - U[i - 3]) / (h * h)
             d += beta * (-4.0 * U[i - 1] + U[i - 2]) / (2.0 * h)
-            d += K[i - 1] * (U[1] - dU[1]) + U[i - 1] * (K[1] - dK[1]) - K[i - ibar] * U[ibar]
+            # split memory integral (see the module docstring): differences on the late-time
+            # function, interval means on the early-time one; the k = 1 terms hold the unknowns
+            d += K[i - ibar] * U[ibar] - dU[1] * K[i - 1] - dK[1] * U[i - 1]
             for k in range(2, ibar + 1):
-                d += (U[k] - U[k - 1]) * dK[i - k + 1]
+                d += dU[k] * (K[i - k + 1] - K[i - k])
             for k in range(2, i - ibar + 1):
-                d += (K[k] - K[k - 1]) * dU[i - k + 1]
+                d += dK[k] * (U[i - k + 1] - U[i - k])
             env = _envelope(t, env_code, env_scale)
             x = U[i - 1]
             converged = False
