@@ -39,9 +39,24 @@ class Regime(IntEnum):
         return self.value >= 6
 
     @property
-    def label(self) -> str:
-        """Human-readable name as in the paper's table."""
+    def family(self) -> str:
+        """The half of tabReg: ``"dry"`` (``t_eta << t_ff``), ``"suspension"`` or ``"at rest"``."""
+        if self is Regime.AT_REST:
+            return "at rest"
+        return "suspension" if self.is_suspension else "dry"
+
+    @property
+    def cell(self) -> str:
+        """The flow regime's name within its half of tabReg (``"quasi static"``, ...)."""
         return self.name.replace("SUSPENSION_", "").replace("_", " ").lower()
+
+    @property
+    def label(self) -> str:
+        """Human-readable name as in the paper's table, with its half: ``"dry, quasi static"``,
+        ``"suspension, quasi static"``, ..., or ``"at rest"``."""
+        if self is Regime.AT_REST:
+            return self.cell
+        return f"{self.family}, {self.cell}"
 
 
 _DRY_CELLS = tuple(Regime(k) for k in range(1, 6))
