@@ -192,3 +192,40 @@ def test_cache_directory_from_environment(tmp_path, monkeypatch):
 def test_bad_input_raises_value_error_naming_the_parameter(kwargs, name):
     with pytest.raises(ValueError, match=name):
         solve_correlator(**kwargs)
+
+
+def test_cache_key_changes_with_the_package_version_and_the_solver_source(monkeypatch):
+    # issue 12: a user must never read correlators computed by other numerics
+    from constitutive.mct import cache
+
+    payload = {"alpha": 1.0, "beta": 0.5}
+    key = cache.cache_key(payload)
+    assert cache.cache_key(dict(payload)) == key  # deterministic
+    assert len(cache.solver_source_hash()) == 64
+    with monkeypatch.context() as m:
+        m.setattr(cache, "package_version", lambda: "0.0.0-other")
+        assert cache.cache_key(payload) != key
+    with monkeypatch.context() as m:
+        m.setattr(cache, "solver_source_hash", lambda: "0" * 64)
+        assert cache.cache_key(payload) != key
+    assert cache.cache_key(payload) == key
+
+
+def test_solver_source_hash_reads_the_time_doubling_source(tmp_path, monkeypatch):
+    from constitutive.mct import cache
+
+    src = tmp_path / "mct"
+    src.mkdir()
+    real = cache.Path(cache.__file__).resolve().parent
+    for name in cache.SOLVER_SOURCES:
+        (src / name).write_bytes((real / name).read_bytes())
+    monkeypatch.setattr(cache, "__file__", str(src / "cache.py"))
+    cache.solver_source_hash.cache_clear()
+    try:
+        before = cache.solver_source_hash()
+        with open(src / "time_doubling.py", "a") as fh:
+            fh.write("\n# a changed scheme\n")
+        cache.solver_source_hash.cache_clear()
+        assert cache.solver_source_hash() != before
+    finally:
+        cache.solver_source_hash.cache_clear()
