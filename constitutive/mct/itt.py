@@ -63,21 +63,36 @@ def power_balance_residual(sigma: float, Pe: float, eps: float, driving: float =
     return float(sigma) * float(Pe) + float(driving) - dissipation_rate(eps)
 
 
+_SQRT3 = math.sqrt(3.0)
+
+
 def _w(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    return 1.0 / np.sqrt(1.0 + x * x / 3.0)
+    """``w(x) = 1/sqrt(1 + x^2/3)`` written without overflow for large ``x``."""
+    return _SQRT3 / np.hypot(_SQRT3, x)
 
 
 def itt_integrals(solution: CorrelatorSolution, Pe: float) -> tuple[float, float]:
     """``(Pe int Phi^2 w(Pe t) dt, Pe int (Pe t) Phi^2 w(Pe t) dt)`` over the solved grid (eqRheo).
 
-    Raises ``RuntimeError`` if ``Phi`` has not decayed below ``DECAY_LEVEL`` by the last grid
-    point (the integrals would be truncated).
+    Raises ``ValueError`` naming ``Pe`` if the shear time ``1/Pe`` is shorter than the grid's
+    first step (``w(Pe t)`` would not be resolved: ``Pe * t0 <= 1`` is required, ``Pe <= 1e9``
+    with the default ``t0 = 1e-9``; a Bagnold state has ``Pe`` far below 1), and
+    ``RuntimeError`` if ``Phi`` has not decayed below ``DECAY_LEVEL`` by the last grid point
+    (the integrals would be truncated; a sheared correlator decays after a strain of a few
+    ``gamma_c``, so ``t_max`` must exceed a few ``gamma_c/Pe``).
     """
     pe = float(chk.positive("Pe", Pe))
+    first_step = float(solution.t[1])
+    if pe * first_step > 1.0:
+        raise ValueError(
+            f"Pe={Pe!r} is too large for the solver's time grid: the shear time 1/Pe={1.0 / pe:.3g} "
+            f"is shorter than the first step t0={first_step:.3g} (Pe*t0 must be <= 1)"
+        )
     if abs(solution.phi[-1]) > DECAY_LEVEL:
         raise RuntimeError(
-            f"correlator has not decayed by t_max={solution.t[-1]:.3g} (Phi={solution.phi[-1]:.3g}) "
-            f"at Pe={pe:.3g}: increase t_max"
+            f"the sheared correlator has not decayed by t_max={solution.t[-1]:.3g} "
+            f"(Phi={solution.phi[-1]:.3g}) at Pe={pe:.3g}: increase t_max beyond a few "
+            "gamma_c/Pe"
         )
     j_sigma = pe * solution.integrate(lambda t, p: p * p * _w(pe * t))
     j_p = pe * solution.integrate(lambda t, p: pe * t * p * p * _w(pe * t))
@@ -285,16 +300,24 @@ def structural_relaxation_rate(phi: float, eps: float, **mapping: object) -> flo
     Definition: ``Gamma = 1/int_0^inf Phi(t) dt`` of the quiescent correlator (the mean
     relaxation time; exact for the paper's toy ``Phi = exp(-Gamma t)``, section II.B). For
     ``phi >= phi_g`` the correlator arrests (non-ergodic) and Gamma is exactly 0.0. ``mapping``
-    keywords are fields of :class:`ITTModel` (mapping and solver parameters). Raises
-    ``RuntimeError`` if the correlator has not decayed by ``t_max`` (increase ``t_max``).
+    keywords are fields of :class:`ITTModel` (mapping and solver parameters).
+
+    The result does not depend on ``t_max`` once the correlator has decayed: the solver stops
+    where ``Phi`` has fallen to round-off (:class:`~constitutive.mct.TimeDoublingSolver`,
+    ``decay_floor``), so no round-off tail is integrated. Raises ``RuntimeError`` if the
+    correlator is still above ``DECAY_LEVEL`` at ``t_max``: the state is so close below
+    ``phi_g`` that its alpha time exceeds ``t_max``.
     """
     m = _model(mapping)
-    if m.mapping(phi, eps).is_glass:
+    state = m.mapping(phi, eps)
+    if state.is_glass:
         return 0.0
     sol = m.correlator(phi, eps, 0.0)
     if abs(sol.phi[-1]) > DECAY_LEVEL:
         raise RuntimeError(
-            f"quiescent correlator at phi={phi!r}, eps={eps!r} has not decayed by "
-            f"t_max={m.t_max:g}: increase t_max"
+            f"quiescent correlator at phi={phi!r}, eps={eps!r} (separation "
+            f"{state.separation:.3g} below phi_g={state.phi_g:.4f}) is still at "
+            f"Phi={sol.phi[-1]:.3g} at t_max={m.t_max:g}: its alpha-relaxation time exceeds "
+            "t_max; raise t_max (the cost grows as log t_max) or take phi farther from phi_g"
         )
     return 1.0 / sol.integrate()

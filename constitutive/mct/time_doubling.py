@@ -91,8 +91,14 @@ class TimeDoublingSolver:
 
     ``n_block``: points per block (a multiple of 4, >= 16); half of them are kept at each doubling.
     ``t0``: the first (finest) step, in the reduced time of the equation. ``t_max``: the grid is
-    extended until its last point reaches at least ``t_max``. ``tol``: absolute tolerance of the
+    extended until its last point reaches at least ``t_max`` (or the correlator has decayed, see
+    ``decay_floor``). ``tol``: absolute tolerance of the
     Newton iteration on ``F`` at each point; ``max_iterations`` its iteration cap.
+    ``decay_floor``: once ``|F|`` has stayed at or below it for ``n_block/2`` consecutive points
+    (a factor 2 in time), the correlator has decayed to round-off (``F = 1 - U`` carries about
+    1e-16 absolute) and the solve stops there, before ``t_max``: what follows is round-off,
+    which integrals over a long grid would otherwise pick up (a ``t_max``-dependent result).
+    ``0`` disables the stop.
     """
 
     n_block: int = 512
@@ -100,6 +106,7 @@ class TimeDoublingSolver:
     t0: float = 1e-9
     tol: float = 1e-12
     max_iterations: int = 50
+    decay_floor: float = 1e-14
 
     def __post_init__(self) -> None:
         n = self.n_block
@@ -113,6 +120,9 @@ class TimeDoublingSolver:
         m = self.max_iterations
         if not isinstance(m, int | np.integer) or m < 1:
             raise ValueError(f"max_iterations must be an integer >= 1, got {m!r}")
+        chk.nonnegative("decay_floor", self.decay_floor)
+        if not self.decay_floor < 1.0:
+            raise ValueError(f"decay_floor must lie in [0, 1), got {self.decay_floor!r}")
 
     def n_doublings(self) -> int:
         """Number of doublings after the first block needed to reach ``t_max``."""
@@ -149,8 +159,11 @@ def _solve_core(
     n_doublings: int,
     tol: float,
     max_iterations: int,
+    decay_floor: float,
 ):
-    """Compiled scheme; returns ``(t, F, status, t_fail)`` (status 0 on success)."""
+    """Compiled scheme; returns ``(t, F, status, t_fail)`` (status 0 on success).
+
+    The output stops early once ``|F| <= decay_floor`` on ``n_block/2`` consecutive points."""
     nb = n_block
     half = nb // 2
     n_out = nb + half * n_doublings
@@ -177,6 +190,7 @@ def _solve_core(
         t_out[i] = t
         f_out[i] = f
     n_written = half
+    n_quiet = 0  # consecutive points with |F| <= decay_floor
     for block in range(n_doublings + 1):
         if block > 0:
             # decimation: keep every second point, merge interval means
@@ -227,6 +241,9 @@ def _solve_core(
             t_out[n_written] = t
             f_out[n_written] = f
             n_written += 1
+            n_quiet = n_quiet + 1 if abs(f) <= decay_floor and decay_floor > 0.0 else 0
+            if n_quiet >= half:
+                return t_out[:n_written], f_out[:n_written], 0, 0.0
     return t_out, f_out, 0, 0.0
 
 
@@ -259,6 +276,7 @@ def solve_canonical(
         solver.n_doublings(),
         float(solver.tol),
         int(solver.max_iterations),
+        float(solver.decay_floor),
     )
     if status != 0:
         raise ConvergenceError(
