@@ -5,8 +5,8 @@
 1. calibrates the toy law against the embedded MCT solver: the inverse calibration finds the
    solver parameters whose law matches the glass beads of Jop et al. (2006) at eps = 0.85, and
    the forward calibration with them predicts M and Gamma(phi); writes ``parameters.json``;
-2. draws the solver's Phi(t) at several phi (two-step decay near phi_g), the flow curves, and mu
-   against Pe and I with the fitted law (the paper's Figs. 1-5);
+2. draws the paper's six figures, numbered as in the paper, with the calibrated solver
+   (:mod:`constitutive.figures`);
 3. builds and validates the FMU from that parameter file and runs it in FMPy over a shear-rate
    ramp of six decades, against the law evaluated in Python;
 4. runs a steady inclined-plane profile against the Bagnold solution and the window checks of the
@@ -31,7 +31,6 @@ import numpy as np
 from constitutive import model as law_model
 from constitutive.calibration.forward import ForwardSettings
 from constitutive.calibration.inverse import inverse_calibration
-from constitutive.calibration.plots import plot_fig5, plot_flow_curves, plot_mu_I
 from constitutive.mct import ITTModel, glass_transition_packing_fraction
 from constitutive.params import GLASS_BEADS, LawParameters
 from constitutive.plotting import pyplot, save
@@ -81,22 +80,6 @@ class _Log:
         if not self.quiet:
             print(f"[{time.perf_counter() - self.t0:6.1f}s] {msg}", file=sys.stderr, flush=True)
 
-
-
-def plot_correlators(model: ITTModel, eps: float, phis: list[float], path: Path) -> Path:
-    """Quiescent Phi(t) at several packing fractions on a log time axis (two-step decay)."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    phi_g = glass_transition_packing_fraction(eps)
-    for phi in phis:
-        sol = model.correlator(phi, eps, 0.0)
-        keep = sol.t > 0
-        ax.semilogx(sol.t[keep], sol.phi[keep], label=f"phi = {phi:.3f}{' (glass)' if phi >= phi_g else ''}")
-    ax.set_xlabel("t omega_c")
-    ax.set_ylabel("Phi(t)")
-    ax.set_title(f"quiescent correlators, eps = {eps:g}, phi_g = {phi_g:.4f}")
-    ax.legend(fontsize=7)
-    return save(fig, path)
 
 
 def fmu_ramp(fmu: Path, params: LawParameters, n: int = 61) -> dict[str, Any]:
@@ -168,25 +151,20 @@ def run_demo(settings: DemoSettings | None = None) -> Path:
                    "final decay of the quiescent correlator")
     rep.number("worst relative RMS of the fits", fc.worst_rms, "-", "measured", "eqmu2/eqmu3 vs solver")
 
-    # 2. solver figures -------------------------------------------------------------------------
-    log("drawing the solver's correlators and flow curves")
-    model = ITTModel(**fc.settings.solver_model())
-    phi_g = glass_transition_packing_fraction(s.eps)
-    phis = [round(phi_g + o, 4) for o in ((-0.05, -0.01, -0.001, 0.02) if not s.reduced else (-0.02, 0.02))]
-    plot_correlators(model, s.eps, phis, out / "fig_phi_t.png")
-    plot_flow_curves(fc, out / "fig1_flow_curves.png")
-    plot_fig5(fc, out / "fig5_mu_Pe.png")
-    plot_mu_I(fc, out / "fig4_mu_I.png")
+    # 2. the paper's six figures (constitutive.figures; mct helper) ----------------------------
+    log("drawing the paper's six figures with the calibrated solver")
+    from constitutive.figures import paper_figures
+
+    reduced = {"phis": (0.45, 0.5, 0.55, 0.58), "n_pe": 8} if s.reduced else {}
+    figs = paper_figures(out, eps=s.eps, model=ITTModel(**fc.settings.solver_model()), fc=fc, **reduced)
     rep.section(
-        "The microscopic model",
-        f"Schematic F12 mode-coupling model with the granular mapping, eps = {s.eps:g}, glass "
-        f"transition phi_g = {phi_g:.4f} (Kranz, Sperl & Zippelius 2010). Near phi_g the quiescent "
-        "correlator decays in two steps; above it, it arrests (Gamma = 0). Flow curves end at the "
-        "Bagnold point of the power balance (stars).",
-        [("fig_phi_t.png", "Phi(t) at several packing fractions"),
-         ("fig1_flow_curves.png", "flow curves sigma(Pe)"),
-         ("fig5_mu_Pe.png", "mu against Pe: solver and fitted law (Fig. 5)"),
-         ("fig4_mu_I.png", "mu against I: solver points, Bagnold points and the calibrated mu(I)")],
+        "The paper's figures",
+        f"Figs. 1-6 of the paper, numbered as there, drawn with the calibrated schematic F12 solver "
+        f"(granular mapping, eps = {s.eps:g}, glass transition phi_g = "
+        f"{glass_transition_packing_fraction(s.eps):.4f}, Kranz, Sperl & Zippelius 2010). Each "
+        "caption says what the figure shows, what the paper claims and what is measured here "
+        "(`constitutive.figures`).",
+        [(f.path.name, f.caption) for f in figs],
     )
 
     # 3. FMU ------------------------------------------------------------------------------------

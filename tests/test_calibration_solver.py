@@ -11,7 +11,7 @@ from constitutive.calibration.inverse import inverse_calibration
 from constitutive.mct import glass_transition_packing_fraction
 from constitutive.params import GLASS_BEADS, LawParameters
 
-EPS = 0.85  # the paper's restitution coefficient (Figs. 1-5)
+EPS = 0.85  # the paper's restitution coefficient (Figs. 1-5 of the paper)
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +31,7 @@ def test_sweep_brackets_the_glass_transition(forward):
 
 
 def test_fitted_law_reproduces_solver_within_five_percent_over_seven_decades(forward):
-    # paper Fig. 5: eqmu2 fits of GITT flow curves; here eqmu2 (in Pe) and eqmu3 (in I, Wi)
+    # paper Fig. 3 (figmufit): eqmu2 fits of GITT flow curves; here eqmu2 (in Pe) and eqmu3 (in I, Wi)
     for s in forward.states:
         assert math.log10(s.Pe[-1] / s.Pe[0]) >= 7.0
         assert s.Pe[-1] == pytest.approx(s.Pe_B, rel=1e-12)  # the range ends at the Bagnold point

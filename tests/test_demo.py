@@ -12,7 +12,8 @@ from granular_rheology.demo import DemoSettings, run_demo
 
 ROOT = Path(__file__).resolve().parents[1]
 FIGURES = {
-    "fig_phi_t.png", "fig1_flow_curves.png", "fig5_mu_Pe.png", "fig4_mu_I.png", "fig_fmu_ramp.png",
+    "fig1_sigma_recap.png", "fig2_mu_recap.png", "fig3_mufit.png", "fig4_I_Pe.png", "fig5_gran.png",
+    "fig6_erfc.png", "fig_fmu_ramp.png",
     "fig_incline_profile.png", "fig_window_incline.png", "fig_window_column.png",
 }
 

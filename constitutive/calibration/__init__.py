@@ -2,7 +2,7 @@
 
 - :func:`fit_law` / :func:`calibrate_csv`: least-squares fit of mu(I), mu(I, Wi), mu(J) or
   mu(J, Wi) to measured points, with bounds and standard errors.
-- :mod:`constitutive.calibration.forward`: solver -> toy law (the paper's Fig. 5).
+- :mod:`constitutive.calibration.forward`: solver -> toy law (the paper's Fig. 3, figmufit).
 - :mod:`constitutive.calibration.inverse`: measured mu1, mu2, I0 -> schematic solver parameters.
 """
 

@@ -1,4 +1,4 @@
-"""Forward calibration: the toy law's parameters from the embedded MCT solver (paper Fig. 5).
+"""Forward calibration: the toy law's parameters from the embedded MCT solver (paper Fig. 3, figmufit).
 
 For a restitution ``eps`` and packing fractions around the glass transition ``phi_g(eps)``:
 

@@ -1,4 +1,7 @@
-"""Figures of the forward calibration: the paper's Fig. 5 (solver points and fitted law)."""
+"""Figures of the forward calibration: the paper's Fig. 3, figmufit (solver points and fitted law).
+
+The paper's six figures, numbered as in the paper, are :mod:`constitutive.figures`.
+"""
 
 from __future__ import annotations
 
@@ -11,8 +14,8 @@ from constitutive.calibration.forward import ForwardCalibration
 from constitutive.plotting import pyplot, save
 
 
-def plot_fig5(fc: ForwardCalibration, path: str | Path, against: str = "Pe") -> Path:
-    """mu against Pe (or I) per packing fraction: solver points and the fitted law (Fig. 5)."""
+def plot_mufit(fc: ForwardCalibration, path: str | Path, against: str = "Pe") -> Path:
+    """mu against Pe (or I) per packing fraction: solver points and the fitted law (Fig. 3, figmufit)."""
     if against not in ("Pe", "I"):
         raise ValueError(f"against must be 'Pe' or 'I', got {against!r}")
     plt = pyplot()
@@ -37,7 +40,7 @@ def plot_fig5(fc: ForwardCalibration, path: str | Path, against: str = "Pe") -> 
 
 
 def plot_flow_curves(fc: ForwardCalibration, path: str | Path) -> Path:
-    """sigma/(nT) against Pe for every packing fraction (the paper's Fig. 1)."""
+    """sigma/(nT) against Pe for every packing fraction (the main panel of the paper's Fig. 1)."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for s in fc.states:
@@ -52,7 +55,7 @@ def plot_flow_curves(fc: ForwardCalibration, path: str | Path) -> Path:
 
 
 def plot_mu_I(fc: ForwardCalibration, path: str | Path) -> Path:
-    """mu against I: every solver point, the Bagnold points, and the calibrated law (Fig. 4-5)."""
+    """mu against I: every solver point, the Bagnold points, and the calibrated law (eqmui; not a figure of the paper)."""
     from constitutive import laws
 
     plt = pyplot()
@@ -67,3 +70,7 @@ def plot_mu_I(fc: ForwardCalibration, path: str | Path) -> Path:
     ax.set_ylabel("mu")
     ax.legend(fontsize=7)
     return save(fig, path)
+
+
+#: Former name (the figure is the paper's Fig. 3, figmufit, not Fig. 5).
+plot_fig5 = plot_mufit

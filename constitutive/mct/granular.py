@@ -34,6 +34,7 @@ from scipy.interpolate import PchipInterpolator
 
 from constitutive import _checks as chk
 from constitutive.mct import f12
+from constitutive.numbers import contact_value
 
 #: (eps, phi_g) of Kranz, Sperl & Zippelius, PRL 104, 225701 (2010), values quoted in DESIGN.md.
 KSZ2010_GLASS_TRANSITION: tuple[tuple[float, float], ...] = (
@@ -79,6 +80,22 @@ def stokes_damping(eta_f: float, d: float, mass: float, omega_c: float) -> float
     m = float(chk.positive("mass", mass))
     w = float(chk.positive("omega_c", omega_c))
     return 3.0 * math.pi * eta * dd / (m * w)
+
+
+def solvent_damping_from_peclet(Pe0: float, Pe: float, phi: float, chi: str = "pade45") -> float:
+    """Stokes damping ``nu_S`` [omega_c] of a solvent of bare Peclet number ``Pe0`` (section IV).
+
+    ``Pe0 = gdot d^2/D`` with the Stokes-Einstein ``D = T/(3 pi eta_f d)`` and ``Pe = gdot/omega_c``:
+    with ``nu_S = 3 pi eta_f d/(m omega_c)`` and the Enskog ``m omega_c^2 d^2/T = 576 phi^2
+    chi^2/pi`` (:func:`constitutive.numbers.collision_frequency`),
+    ``Pe0 = Pe nu_S 576 phi^2 chi^2/pi``, so ``nu_S = pi Pe0/(576 phi^2 chi^2 Pe)``.
+    """
+    p0 = float(chk.nonnegative("Pe0", Pe0))
+    chk.finite("Pe0", p0)
+    pe = float(chk.positive("Pe", Pe))
+    ph = float(chk.packing_fraction("phi", phi))
+    c = float(contact_value(ph, chi))
+    return math.pi * p0 / (576.0 * ph * ph * c * c * pe)
 
 
 @dataclass(frozen=True)

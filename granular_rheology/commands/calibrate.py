@@ -68,12 +68,12 @@ def run(args: argparse.Namespace) -> int:
 
 
 def run_solver(args: argparse.Namespace) -> int:
-    """Forward (or inverse, then forward) calibration; writes the parameter file and Fig. 5."""
+    """Forward (or inverse, then forward) calibration; writes the parameter file and Fig. 3 (figmufit)."""
     from pathlib import Path
 
     from constitutive.calibration.forward import ForwardSettings, forward_calibration
     from constitutive.calibration.inverse import inverse_calibration
-    from constitutive.calibration.plots import plot_fig5
+    from constitutive.calibration.plots import plot_mufit
 
     base = resolve(args.base)
     settings = ForwardSettings(eps=args.eps)
@@ -87,8 +87,8 @@ def run_solver(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     written = [params.save(out / "calibrated_parameters.json", provenance=prov)]
     if not args.no_plot:
-        written.append(plot_fig5(fc, out / "fig5_mu_Pe.png"))
-        written.append(plot_fig5(fc, out / "fig5_mu_I.png", against="I"))
+        written.append(plot_mufit(fc, out / "fig3_mufit_Pe.png"))
+        written.append(plot_mufit(fc, out / "fig3_mufit_I.png", against="I"))
     if args.json:
         print(json.dumps(prov | {"written": [str(w) for w in written]}, indent=2, allow_nan=False))
         return 0
