@@ -50,6 +50,8 @@ RECAP_PHIS = (0.45, 0.48, 0.50, 0.52, 0.53, 0.55, 0.58)
 INSET_PES = (1e-9, 1e-7, 1e-5, 1e-3)
 #: Solvent Peclet numbers of Fig. 5 (the paper: 2e-5 (red) to 2e3 (black)).
 GRAN_PE0 = (2e-5, 2e-4, 2e-3, 2e-2, 2e-1, 2.0, 2e1, 2e2, 2e3)
+#: Relative tolerance of the Bagnold points of the figures (a figure needs no more).
+BAGNOLD_RTOL = 1e-6
 #: Level at which the final decay of a correlator is timed (Fig. 1's collapse test, Fig. 5).
 FINAL_DECAY_LEVEL = 0.1
 
@@ -90,7 +92,7 @@ def _model_fields(model: ITTModel | None) -> dict[str, Any]:
 
 def _recap_task(args: tuple[float, float, float, int, dict[str, Any]]) -> RecapCurve:
     phi, eps, pe_min, n_pe, fields = args
-    pe_b = bagnold_state(phi, eps, **fields)[0]
+    pe_b = bagnold_state(phi, eps, rtol=BAGNOLD_RTOL, **fields)[0]
     pe = np.logspace(math.log10(pe_min), math.log10(pe_b), n_pe)
     fc = flow_curve(phi, eps, pe, **fields)
     glass = ITTModel(**fields).mapping(phi, eps).is_glass
@@ -103,7 +105,7 @@ def recap_curves(
     model: ITTModel | None = None,
     *,
     Pe_min: float = 1e-9,
-    n_pe: int = 16,
+    n_pe: int = 12,
     executor: Executor | str | None = None,
 ) -> tuple[RecapCurve, ...]:
     """Flow curves (eqRheo, eqF) from ``Pe_min`` up to each Bagnold point (eqPowBal, ``P_D = 0``).
@@ -465,7 +467,7 @@ def paper_figures(
     model: ITTModel | None = None,
     fc: Any = None,
     phis: tuple[float, ...] = RECAP_PHIS,
-    n_pe: int = 16,
+    n_pe: int = 12,
     executor: Executor | str | None = None,
 ) -> list[PaperFigure]:
     """All six figures into ``out_dir`` as ``fig1_sigma_recap.png`` ... ``fig6_erfc.png``.

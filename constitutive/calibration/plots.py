@@ -55,7 +55,9 @@ def plot_flow_curves(fc: ForwardCalibration, path: str | Path) -> Path:
 
 
 def plot_mu_I(fc: ForwardCalibration, path: str | Path) -> Path:
-    """mu against I: every solver point, the Bagnold points, and the calibrated law (eqmui; not a figure of the paper)."""
+    """mu against I: every solver point, the Bagnold points, and the calibrated law (eqmui).
+
+    Not a figure of the paper (its Figs. 3 and 4 show mu(Pe) and I(Pe))."""
     from constitutive import laws
 
     plt = pyplot()
