@@ -38,7 +38,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.special import erfcx
 
-from constitutive.mct import ITTModel, bagnold_state, flow_curve, glass_transition_packing_fraction
+from constitutive.mct import (
+    FlowCurve,
+    ITTModel,
+    bagnold_state,
+    flow_curve,
+    glass_transition_packing_fraction,
+)
 from constitutive.mct.granular import solvent_damping_from_peclet
 from constitutive.mct.solution import CorrelatorSolution
 from constitutive.plotting import pyplot, save
@@ -68,17 +74,11 @@ class PaperFigure:
 
 
 @dataclass(frozen=True)
-class RecapCurve:
-    """A flow curve at ``(phi, eps)`` from ``Pe_min`` to its Bagnold point (last entry)."""
+class RecapCurve(FlowCurve):
+    """A :class:`~constitutive.mct.FlowCurve` from ``Pe_min`` to its Bagnold point (last entry);
+    ``glass``: the state lies above ``phi_g``."""
 
-    phi: float
-    eps: float
-    glass: bool
-    Pe: NDArray[np.float64]
-    sigma: NDArray[np.float64]
-    pressure: NDArray[np.float64]
-    mu: NDArray[np.float64]
-    I: NDArray[np.float64]
+    glass: bool = False
 
     @property
     def bagnold(self) -> dict[str, float]:
@@ -96,7 +96,7 @@ def _recap_task(args: tuple[float, float, float, int, dict[str, Any]]) -> RecapC
     pe = np.logspace(math.log10(pe_min), math.log10(pe_b), n_pe)
     fc = flow_curve(phi, eps, pe, **fields)
     glass = ITTModel(**fields).mapping(phi, eps).is_glass
-    return RecapCurve(phi, eps, glass, fc.Pe, fc.sigma, fc.pressure, fc.mu, fc.I)
+    return RecapCurve(phi, eps, fc.Pe, fc.sigma, fc.pressure, fc.mu, fc.I, glass=glass)
 
 
 def recap_curves(
