@@ -1,7 +1,7 @@
 """ITT shear stress and pressure of the schematic model, flow curves and the power balance.
 
 All stresses are reduced by ``n T`` and rates by the collision frequency ``omega_c``
-(``Pe = gdot/omega_c``). Schematic form of eqRheo/eqF (DESIGN.md):
+(``Pe = gdot/omega_c``). Schematic form of eqRheo/eqF (docs/equations.md, section 'ITT formulas'):
 
     sigma/(nT) = (1+eps)/2 * v_sigma * Pe * int_0^inf Phi^2(t) w(Pe t) dt
     P/(nT)     = P0/(nT) + (1+eps)/2 * v_P * Pe * int_0^inf (Pe t) Phi^2(t) w(Pe t) dt
@@ -23,7 +23,6 @@ They are calibration choices of this schematic model, not values quoted by the p
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
 
@@ -36,6 +35,7 @@ from constitutive.mct.correlator import solve_correlator
 from constitutive.mct.granular import DEFAULT_STRUCTURE_FACTOR, GranularMapping
 from constitutive.mct.solution import CorrelatorSolution
 from constitutive.numbers import contact_value, inertial_number_from_peclet
+from constitutive.sweep import sweep_map
 from constitutive.toy import dissipation_rate
 
 #: A sheared correlator must have decayed below this by t_max for the ITT integrals to converge.
@@ -43,7 +43,7 @@ DECAY_LEVEL = 1e-4
 
 
 def enskog_pressure(phi: float, eps: float, chi: str = "pade45") -> float:
-    """``P0/(nT) = 1 + 2 (1 + eps) phi chi(phi)`` (granular Enskog pressure; DESIGN.md, eqRheo)."""
+    """``P0/(nT) = 1 + 2 (1 + eps) phi chi(phi)`` (granular Enskog pressure; eqRheo)."""
     p = float(chk.packing_fraction("phi", phi))
     e = float(chk.restitution("eps", eps))
     return 1.0 + 2.0 * (1.0 + e) * p * float(contact_value(p, chi))
@@ -58,21 +58,36 @@ def power_balance_residual(sigma: float, Pe: float, eps: float, driving: float =
     return float(sigma) * float(Pe) + float(driving) - dissipation_rate(eps)
 
 
+_SQRT3 = math.sqrt(3.0)
+
+
 def _w(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    return 1.0 / np.sqrt(1.0 + x * x / 3.0)
+    """``w(x) = 1/sqrt(1 + x^2/3)`` written without overflow for large ``x``."""
+    return _SQRT3 / np.hypot(_SQRT3, x)
 
 
 def itt_integrals(solution: CorrelatorSolution, Pe: float) -> tuple[float, float]:
     """``(Pe int Phi^2 w(Pe t) dt, Pe int (Pe t) Phi^2 w(Pe t) dt)`` over the solved grid (eqRheo).
 
-    Raises ``RuntimeError`` if ``Phi`` has not decayed below ``DECAY_LEVEL`` by the last grid
-    point (the integrals would be truncated).
+    Raises ``ValueError`` naming ``Pe`` if the shear time ``1/Pe`` is shorter than the grid's
+    first step (``w(Pe t)`` would not be resolved: ``Pe * t0 <= 1`` is required, ``Pe <= 1e9``
+    with the default ``t0 = 1e-9``; a Bagnold state has ``Pe`` far below 1), and
+    ``RuntimeError`` if ``Phi`` has not decayed below ``DECAY_LEVEL`` by the last grid point
+    (the integrals would be truncated; a sheared correlator decays after a strain of a few
+    ``gamma_c``, so ``t_max`` must exceed a few ``gamma_c/Pe``).
     """
     pe = float(chk.positive("Pe", Pe))
+    first_step = float(solution.t[1])
+    if pe * first_step > 1.0:
+        raise ValueError(
+            f"Pe={Pe!r} is too large for the solver's time grid: the shear time 1/Pe={1.0 / pe:.3g} "
+            f"is shorter than the first step t0={first_step:.3g} (Pe*t0 must be <= 1)"
+        )
     if abs(solution.phi[-1]) > DECAY_LEVEL:
         raise RuntimeError(
-            f"correlator has not decayed by t_max={solution.t[-1]:.3g} (Phi={solution.phi[-1]:.3g}) "
-            f"at Pe={pe:.3g}: increase t_max"
+            f"the sheared correlator has not decayed by t_max={solution.t[-1]:.3g} "
+            f"(Phi={solution.phi[-1]:.3g}) at Pe={pe:.3g}: increase t_max beyond a few "
+            "gamma_c/Pe"
         )
     j_sigma = pe * solution.integrate(lambda t, p: p * p * _w(pe * t))
     j_p = pe * solution.integrate(lambda t, p: pe * t * p * p * _w(pe * t))
@@ -182,25 +197,26 @@ def flow_curve(
     eps: float,
     Pe: ArrayLike,
     *,
-    executor: Executor | None = None,
+    executor: Executor | str | None = None,
     **model: object,
 ) -> FlowCurve:
     """Flow curve ``sigma, P, mu = sigma/P`` and ``I`` over the Peclet numbers ``Pe`` (all > 0).
 
     ``model`` keywords are the fields of :class:`ITTModel` (``v_sigma, v_P, gamma_c, advection,
     chi, scale, v2, solvent_damping, structure_factor, omega2_scale, n_block, t_max,
-    cache_dir``). ``executor`` (a ``concurrent.futures.Executor``) maps the solves in
-    parallel; by default they run serially in this process.
+    cache_dir``). ``executor`` as for :func:`constitutive.sweep.sweep_map`: ``None`` or
+    ``"serial"`` run the solves in this process, ``"process"`` on a local process pool, an
+    ``Executor`` as given.
     """
     m = _model(model)
     pe = np.atleast_1d(chk.positive("Pe", Pe)).astype(float)
     chk.packing_fraction("phi", phi)
     chk.restitution("eps", eps)
     tasks = [(m, float(phi), float(eps), float(p)) for p in pe]
-    if executor is None:
-        results: Sequence[tuple[float, float]] = [_stress_pressure_task(a) for a in tasks]
-    else:
-        results = list(executor.map(_stress_pressure_task, tasks))
+    results = sweep_map(
+        _stress_pressure_task, tasks, executor="serial" if executor is None else executor,
+        label="flow curve", quiet=True,
+    )
     sigma = np.array([r[0] for r in results])
     pressure = np.array([r[1] for r in results])
     mu = sigma / pressure
@@ -280,16 +296,24 @@ def structural_relaxation_rate(phi: float, eps: float, **mapping: object) -> flo
     Definition: ``Gamma = 1/int_0^inf Phi(t) dt`` of the quiescent correlator (the mean
     relaxation time; exact for the paper's toy ``Phi = exp(-Gamma t)``, section II.B). For
     ``phi >= phi_g`` the correlator arrests (non-ergodic) and Gamma is exactly 0.0. ``mapping``
-    keywords are fields of :class:`ITTModel` (mapping and solver parameters). Raises
-    ``RuntimeError`` if the correlator has not decayed by ``t_max`` (increase ``t_max``).
+    keywords are fields of :class:`ITTModel` (mapping and solver parameters).
+
+    The result does not depend on ``t_max`` once the correlator has decayed: the solver stops
+    where ``Phi`` has fallen to round-off (:class:`~constitutive.mct.TimeDoublingSolver`,
+    ``decay_floor``), so no round-off tail is integrated. Raises ``RuntimeError`` if the
+    correlator is still above ``DECAY_LEVEL`` at ``t_max``: the state is so close below
+    ``phi_g`` that its alpha time exceeds ``t_max``.
     """
     m = _model(mapping)
-    if m.mapping(phi, eps).is_glass:
+    state = m.mapping(phi, eps)
+    if state.is_glass:
         return 0.0
     sol = m.correlator(phi, eps, 0.0)
     if abs(sol.phi[-1]) > DECAY_LEVEL:
         raise RuntimeError(
-            f"quiescent correlator at phi={phi!r}, eps={eps!r} has not decayed by "
-            f"t_max={m.t_max:g}: increase t_max"
+            f"quiescent correlator at phi={phi!r}, eps={eps!r} (separation "
+            f"{state.separation:.3g} below phi_g={state.phi_g:.4f}) is still at "
+            f"Phi={sol.phi[-1]:.3g} at t_max={m.t_max:g}: its alpha-relaxation time exceeds "
+            "t_max; raise t_max (the cost grows as log t_max) or take phi farther from phi_g"
         )
     return 1.0 / sol.integrate()
