@@ -21,9 +21,8 @@ from fmu_build.slave import INPUTS, OUTPUTS, PARAMETERS, VARIABLES
 from granular_rheology.cli import main
 
 #: Top-level modules the FMU's private law may import (standard library, numpy, pythonfmu).
-ALLOWED_IMPORTS = {"__future__", "atexit", "ctypes", "dataclasses", "enum", "importlib", "json", "math",
-                   "numpy", "operator", "os", "pathlib", "pythonfmu", "sys", "threading", "types", "typing",
-                   "functools"}
+#: What the law shipped in the FMU may import: the standard library, numpy and pythonfmu (no scipy).
+ALLOWED_IMPORTS = set(sys.stdlib_module_names) | {"numpy", "pythonfmu"}
 #: Values whose 16-digit rendering (pythonfmu's) would not read back as the same double.
 ODD = GLASS_BEADS.replace(mu1=0.1 + 0.2, mu2=0.7000000000000001, I0=1 / 3, name="odd")
 
