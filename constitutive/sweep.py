@@ -1,67 +1,56 @@
-"""Parallel sweeps with any :class:`concurrent.futures.Executor`, and a terminal progress bar.
+"""Parallel sweeps with any :class:`concurrent.futures.Executor`, with a tqdm progress bar.
 
-A sweep (over packing fractions, restitutions, Peclet numbers, or the trials of an inverse
-calibration) maps a picklable module-level function over items. It runs on:
+A sweep (over packing fractions, restitutions, Peclet numbers, slopes, or the trials of an
+inverse calibration) maps a picklable module-level function over items. The ``executor``
+argument has one meaning everywhere in the toolkit (:func:`resolve_executor`):
 
-- ``executor=None``: a local process pool with one worker per core (the default);
-- ``executor="serial"``: in this process (for debugging and small jobs);
-- any ``concurrent.futures.Executor``: e.g. a Dask ``distributed.Client(...).get_executor()``
-  for a cluster.
+- ``None`` or ``"serial"``: run in this process (the default);
+- ``"process"``: a local process pool with one worker per core (:func:`default_workers`);
+- any ``concurrent.futures.Executor`` instance: used as given, e.g. a Dask
+  ``distributed.Client(...).get_executor()`` for a cluster (the caller keeps ownership).
 
-Results come back in the order of the items whatever the order of completion.
+Results come back in the order of the items whatever the order of completion. Ctrl-C
+(``KeyboardInterrupt``) during a sweep cancels the pending work; a pool the sweep created itself
+is shut down and its worker processes terminated, so the interpreter stops within about a
+second instead of finishing the queue. Workers of that pool ignore SIGINT (the parent stops them).
+
+Progress is drawn with tqdm on standard error, only when it is a terminal; ``quiet=True`` (or
+:func:`set_progress` with ``False``, which the command line's ``--quiet`` calls) turns it off.
 """
 
 from __future__ import annotations
 
 import os
+import signal
 import sys
-import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
-from typing import Any, TextIO, TypeVar
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from typing import Any, TypeVar
+
+from tqdm import tqdm
 
 T = TypeVar("T")
 R = TypeVar("R")
 
+#: The accepted executor names.
+EXECUTOR_NAMES = ("serial", "process")
 
-class Progress:
-    """A one-line progress bar on a terminal; silent when the stream is not a TTY (or quiet)."""
+_progress_default: bool | None = None
 
-    def __init__(self, total: int, label: str = "", stream: TextIO | None = None, quiet: bool | None = None):
-        self.total = max(int(total), 1)
-        self.label = label
-        self.stream = stream if stream is not None else sys.stderr
-        tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.enabled = (not quiet) if quiet is not None else tty
-        self.done = 0
-        self._t0 = time.perf_counter()
-        self._last = -1.0
 
-    def update(self, n: int = 1) -> None:
-        """Advance by ``n`` items and redraw."""
-        self.done += n
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if self.done < self.total and now - self._last < 0.1:
-            return  # redraw at most ten times a second
-        self._last = now
-        frac = self.done / self.total
-        width = 30
-        bar = "#" * int(frac * width) + "-" * (width - int(frac * width))
-        elapsed = now - self._t0
-        self.stream.write(f"\r{self.label} [{bar}] {self.done}/{self.total} {elapsed:5.1f}s")
-        if self.done >= self.total:
-            self.stream.write("\n")
-        self.stream.flush()
+def set_progress(enabled: bool | None) -> None:
+    """Process-wide default of the progress bar: ``None`` on a terminal only, ``False`` never."""
+    global _progress_default
+    _progress_default = enabled
 
-    def __enter__(self) -> Progress:
-        return self
 
-    def __exit__(self, *exc: object) -> None:
-        if self.enabled and self.done < self.total:
-            self.stream.write("\n")
-            self.stream.flush()
+def progress_enabled(quiet: bool | None = None) -> bool:
+    """Whether a sweep draws its bar: not when ``quiet``; else the default, else stderr is a TTY."""
+    if quiet is not None:
+        return not quiet
+    if _progress_default is not None:
+        return _progress_default
+    return bool(getattr(sys.stderr, "isatty", lambda: False)())
 
 
 def default_workers() -> int:
@@ -72,35 +61,98 @@ def default_workers() -> int:
         return max(os.cpu_count() or 1, 1)
 
 
+def _ignore_sigint() -> None:
+    """Worker initializer: Ctrl-C is the parent's to handle (it cancels and terminates)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def resolve_executor(executor: Executor | str | None, workers: int | None = None) -> Executor | None:
+    """The executor that ``executor`` names (module docstring); ``None`` means run serially.
+
+    ``"process"`` returns a new :class:`~concurrent.futures.ProcessPoolExecutor` with ``workers``
+    processes (default: one per core) that the caller owns and must shut down. An ``Executor``
+    instance is returned as given. Anything else is a ``ValueError`` naming the value.
+    """
+    if executor is None or executor == "serial":
+        return None
+    if executor == "process":
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+            raise ValueError(f"workers must be a positive integer, got {workers!r}")
+        return ProcessPoolExecutor(max_workers=workers or default_workers(), initializer=_ignore_sigint)
+    if isinstance(executor, Executor):
+        return executor
+    raise ValueError(
+        f"executor must be None, 'serial', 'process' or a concurrent.futures.Executor, got {executor!r}"
+    )
+
+
+def stop_pool(pool: Executor) -> None:
+    """Cancel what ``pool`` has not started, terminate its worker processes, do not wait."""
+    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+    if callable(terminate):
+        try:
+            terminate()
+        except Exception:  # noqa: BLE001 - best effort while stopping
+            pass
+    else:
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            try:
+                proc.terminate()
+            except Exception:  # noqa: BLE001 - best effort while stopping
+                pass
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
 def sweep_map(
     func: Callable[[T], R],
     items: Iterable[T],
     executor: Executor | str | None = None,
     label: str = "",
     quiet: bool | None = None,
+    workers: int | None = None,
 ) -> list[R]:
-    """``[func(x) for x in items]`` on ``executor`` (see the module docstring), in item order."""
+    """``[func(x) for x in items]`` on ``executor`` (see the module docstring), in item order.
+
+    ``workers`` sizes the pool of ``executor="process"`` (default: one per core, at most one per
+    item). The first exception of a task is raised after the pending tasks are cancelled.
+    """
     seq: Sequence[T] = list(items)
-    progress = Progress(len(seq), label, quiet=quiet)
-    if executor == "serial" or len(seq) <= 1:
-        out: list[R] = []
-        with progress:
+    if executor == "process" and len(seq) <= 1:
+        executor = None
+    if executor == "process":
+        workers = min(workers or default_workers(), len(seq))
+    pool = resolve_executor(executor, workers)
+    bar = tqdm(total=len(seq), desc=label or None, disable=not progress_enabled(quiet), file=sys.stderr,
+               leave=False, dynamic_ncols=True)
+    try:
+        if pool is None:
+            out: list[R] = []
             for x in seq:
                 out.append(func(x))
-                progress.update()
-        return out
-    if isinstance(executor, str):
-        raise ValueError(f"executor must be an Executor, None or 'serial', got {executor!r}")
-    own = executor is None
-    ex: Executor = ProcessPoolExecutor(max_workers=min(default_workers(), len(seq))) if own else executor
-    try:
-        futures: dict[Any, int] = {ex.submit(func, x): k for k, x in enumerate(seq)}
-        results: list[Any] = [None] * len(seq)
-        with progress:
-            for fut in as_completed(futures):
-                results[futures[fut]] = fut.result()
-                progress.update()
-        return results
+                bar.update()
+            return out
+        return _run_on(pool, func, seq, bar, own=executor == "process")
     finally:
+        bar.close()
+
+
+def _run_on(
+    pool: Executor, func: Callable[[Any], Any], seq: Sequence[Any], bar: tqdm, own: bool
+) -> list[Any]:
+    futures: dict[Future[Any], int] = {}
+    try:
+        for k, x in enumerate(seq):
+            futures[pool.submit(func, x)] = k
+        results: list[Any] = [None] * len(seq)
+        for fut in as_completed(futures):
+            results[futures[fut]] = fut.result()
+            bar.update()
+    except BaseException:
+        for fut in futures:
+            fut.cancel()
         if own:
-            ex.shutdown(wait=True, cancel_futures=True)
+            stop_pool(pool)
+        raise
+    if own:
+        pool.shutdown(wait=True)
+    return results

@@ -1,11 +1,21 @@
-"""Sweeps over any Executor give the same, ordered results; the progress bar is quiet off a TTY."""
+"""Sweeps: one executor convention, ordered results, quiet off a TTY, and a Ctrl-C that stops."""
 
 import io
-from concurrent.futures import ThreadPoolExecutor
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from pathlib import Path
 
 import pytest
 
-from constitutive.sweep import Progress, sweep_map
+from constitutive import sweep
+from constitutive.sweep import progress_enabled, resolve_executor, sweep_map
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _square(x):
@@ -15,25 +25,97 @@ def _square(x):
 def test_serial_pool_and_custom_executor_agree_in_order():
     items = list(range(7))
     expected = [x * x for x in items]
+    assert sweep_map(_square, items) == expected  # None: serial
     assert sweep_map(_square, items, "serial") == expected
-    assert sweep_map(_square, items, None) == expected  # local process pool
+    assert sweep_map(_square, items, "process") == expected  # local process pool
     with ThreadPoolExecutor(3) as ex:
         assert sweep_map(_square, items, ex) == expected
 
 
-def test_progress_is_silent_when_not_a_terminal_and_draws_when_asked():
-    quiet = io.StringIO()
-    with Progress(3, "x", stream=quiet) as p:
-        for _ in range(3):
-            p.update()
-    assert quiet.getvalue() == ""
-    loud = io.StringIO()
-    with Progress(2, "solve", stream=loud, quiet=False) as p:
-        p.update()
-        p.update()
-    assert "2/2" in loud.getvalue() and "solve" in loud.getvalue()
+def test_resolve_executor_has_one_meaning():
+    assert resolve_executor(None) is None and resolve_executor("serial") is None
+    with ThreadPoolExecutor(1) as ex:
+        assert resolve_executor(ex) is ex
+    pool = resolve_executor("process", workers=1)
+    try:
+        assert isinstance(pool, ProcessPoolExecutor)
+    finally:
+        pool.shutdown()
+    for bad in ("threads", 3):
+        with pytest.raises(ValueError, match="executor"):
+            resolve_executor(bad)
+    with pytest.raises(ValueError, match="workers"):
+        resolve_executor("process", workers=0)
 
 
-def test_bad_executor_name_is_rejected():
-    with pytest.raises(ValueError, match="executor"):
-        sweep_map(_square, [1, 2], "threads")
+def test_progress_is_off_when_not_a_terminal_or_quiet(monkeypatch):
+    monkeypatch.setattr(sys, "stderr", io.StringIO())
+    assert not progress_enabled()
+    assert progress_enabled(quiet=False) and not progress_enabled(quiet=True)
+    sweep_map(_square, [1, 2, 3], label="solve")
+    assert sys.stderr.getvalue() == ""
+    monkeypatch.setattr(sweep, "_progress_default", False)
+    assert not progress_enabled()
+
+
+def test_progress_draws_with_tqdm_when_asked(monkeypatch):
+    monkeypatch.setattr(sys, "stderr", io.StringIO())
+    sweep_map(_square, [1, 2], label="solve", quiet=False)
+    drawn = sys.stderr.getvalue()
+    assert "solve" in drawn and "/2 " in drawn  # tqdm bar, cleared at the end (leave=False)
+
+
+def test_a_failing_task_raises_its_error():
+    with pytest.raises(ZeroDivisionError):
+        sweep_map(_inverse, [1, 0, 2], "process")
+
+
+def _inverse(x):
+    return 1 / x
+
+
+SCRIPT = textwrap.dedent(
+    """
+    import os, sys, time
+    sys.path.insert(0, {root!r})
+    from constitutive.sweep import sweep_map
+
+    def task(k):
+        open(os.path.join({marks!r}, f"{{os.getpid()}}-{{k}}"), "w").close()
+        time.sleep(60)
+        return k
+
+    if __name__ == "__main__":
+        sweep_map(task, range(40), "process", workers=2)
+    """
+)
+
+
+def test_ctrl_c_cancels_the_queue_and_stops_the_workers(tmp_path):
+    """Issue 14 item 7: SIGINT during a sweep of 40 one-minute tasks ends it within 3 s."""
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    script = tmp_path / "sweep_script.py"
+    script.write_text(SCRIPT.format(root=str(ROOT), marks=str(marks)))
+    proc = subprocess.Popen([sys.executable, str(script)], stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while len(list(marks.iterdir())) < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert len(list(marks.iterdir())) == 2, "the workers did not start"
+        sent = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=10)
+        elapsed = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert elapsed < 3.0, f"took {elapsed:.1f} s after SIGINT"
+    assert proc.returncode != 0 and "KeyboardInterrupt" in proc.stderr.read()
+    pids = {int(p.name.split("-")[0]) for p in marks.iterdir()}
+    assert len(list(marks.iterdir())) == 2  # nothing queued was started
+    time.sleep(0.2)
+    for pid in pids:  # the workers are gone (terminated, not left sleeping)
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)

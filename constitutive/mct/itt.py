@@ -23,7 +23,6 @@ They are calibration choices of this schematic model, not values quoted by the p
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
 
@@ -36,6 +35,7 @@ from constitutive.mct.correlator import solve_correlator
 from constitutive.mct.granular import DEFAULT_STRUCTURE_FACTOR, GranularMapping
 from constitutive.mct.solution import CorrelatorSolution
 from constitutive.numbers import contact_value, inertial_number_from_peclet
+from constitutive.sweep import sweep_map
 
 #: A sheared correlator must have decayed below this by t_max for the ITT integrals to converge.
 DECAY_LEVEL = 1e-4
@@ -187,25 +187,22 @@ def flow_curve(
     eps: float,
     Pe: ArrayLike,
     *,
-    executor: Executor | None = None,
+    executor: Executor | str | None = None,
     **model: object,
 ) -> FlowCurve:
     """Flow curve ``sigma, P, mu = sigma/P`` and ``I`` over the Peclet numbers ``Pe`` (all > 0).
 
     ``model`` keywords are the fields of :class:`ITTModel` (``v_sigma, v_P, gamma_c, advection,
     chi, scale, v2, solvent_damping, structure_factor, omega2_scale, n_block, t_max,
-    cache_dir``). ``executor`` (a ``concurrent.futures.Executor``) maps the solves in
-    parallel; by default they run serially in this process.
+    cache_dir``). ``executor`` maps the solves (:func:`constitutive.sweep.resolve_executor`:
+    ``None``/``"serial"`` in this process, the default; ``"process"`` a local pool; or an Executor).
     """
     m = _model(model)
     pe = np.atleast_1d(chk.positive("Pe", Pe)).astype(float)
     chk.packing_fraction("phi", phi)
     chk.restitution("eps", eps)
     tasks = [(m, float(phi), float(eps), float(p)) for p in pe]
-    if executor is None:
-        results: Sequence[tuple[float, float]] = [_stress_pressure_task(a) for a in tasks]
-    else:
-        results = list(executor.map(_stress_pressure_task, tasks))
+    results = sweep_map(_stress_pressure_task, tasks, executor, label="flow curve", quiet=True)
     sigma = np.array([r[0] for r in results])
     pressure = np.array([r[1] for r in results])
     mu = sigma / pressure
