@@ -1,11 +1,16 @@
 """The one place where the toolkit's figures meet matplotlib: a headless backend, and saving.
 
 Figures are written as files (PNG by default) and closed, so that long sweeps and servers do not
-accumulate open figures. matplotlib is imported only when a figure is drawn.
+accumulate open figures. matplotlib is imported only when a figure is drawn. A figure is written
+atomically: into a temporary file beside the target, then renamed over it, so that a reader (or
+a second run writing the same file) never sees a partly written image.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -23,9 +28,23 @@ def pyplot() -> Any:
 
 
 def save(fig: Any, path: str | Path) -> Path:
-    """Lay out, write and close ``fig``; return the path written."""
+    """Lay out, write (atomically, module docstring) and close ``fig``; return the path written.
+
+    The format follows the file name's suffix (``.png``, ``.pdf``, ``.svg``, ...).
+    """
     out = Path(path)
-    fig.tight_layout()
-    fig.savefig(out, dpi=DPI)
-    pyplot().close(fig)
+    fmt = out.suffix.lstrip(".").lower() or "png"
+    try:
+        fig.tight_layout()
+        fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                fig.savefig(fh, dpi=DPI, format=fmt)
+            os.replace(tmp, out)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
+    finally:
+        pyplot().close(fig)
     return out

@@ -3,48 +3,180 @@
 Each subcommand lives in its own module of :mod:`granular_rheology.commands` and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` to a callable taking the parsed
 arguments and returning an exit status. Nothing happens here that a script could not do with the
-Python API.
+Python API, except turning failures into one-line messages and the exit codes of
+:mod:`granular_rheology.exit_codes`.
+
+Global options (before or after the subcommand): ``--verbose`` (debug log, and the traceback of
+an unexpected error) and ``--quiet`` (warnings and errors only, no progress bars). The library
+logs through :mod:`logging` (loggers named after the modules); the command line shows the
+messages of the toolkit's own packages on standard error.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import logging
+import os
 import pkgutil
 import sys
+import traceback
 from collections.abc import Sequence
 
 from granular_rheology import __version__, commands
+from granular_rheology.exit_codes import (
+    BAD_VALUE,
+    BROKEN_PIPE,
+    EXIT_CODES,
+    INTERRUPTED,
+    NOT_CONVERGED,
+    OS_ERROR,
+    UNEXPECTED,
+    USAGE,
+)
+
+PROG = "granular-rheology"
+
+#: The packages whose log messages the command line shows.
+LOGGED_PACKAGES = ("granular_rheology", "constitutive", "continuum", "fmu_build")
+
+_handler: logging.Handler | None = None
+
+
+def exit_codes_text() -> str:
+    """The exit-code table of ``--help``."""
+    return "exit status:\n" + "\n".join(f"  {code:>3}  {text}" for code, text in EXIT_CODES.items())
+
+
+def _add_global_flags(parser: argparse.ArgumentParser, top: bool) -> None:
+    # On the subcommands the defaults are suppressed, so a flag given before the subcommand
+    # is not reset by the subparser.
+    default = False if top else argparse.SUPPRESS
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("-v", "--verbose", action="store_true", default=default,
+                       help="debug log; traceback of an unexpected error")
+    group.add_argument("-q", "--quiet", action="store_true", default=default,
+                       help="warnings and errors only, no progress bars")
+
+
+def _subparsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    found = []
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in dict.fromkeys(action.choices.values()):
+                found.append(child)
+                found.extend(_subparsers(child))
+    return found
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand found in :mod:`granular_rheology.commands`."""
     parser = argparse.ArgumentParser(
-        prog="granular-rheology",
+        prog=PROG,
         description="Three-time-scale granular rheology: laws, MCT solver, FMU, flows.",
+        epilog=exit_codes_text() + "\n\n--json always prints strict JSON on standard output.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    _add_global_flags(parser, top=True)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         if info.name.startswith("_"):
             continue
         module = importlib.import_module(f"{commands.__name__}.{info.name}")
         module.register(sub)
+    for child in _subparsers(parser):
+        if not any("--quiet" in a.option_strings for a in child._actions):
+            _add_global_flags(child, top=False)
+        if child.epilog is None:
+            child.epilog = exit_codes_text()
+            child.formatter_class = argparse.RawDescriptionHelpFormatter
     return parser
 
 
+def configure_logging(verbose: bool = False, quiet: bool = False) -> None:
+    """Show the toolkit's log on standard error: INFO, DEBUG with ``verbose``, WARNING with ``quiet``."""
+    global _handler
+    from constitutive.sweep import set_progress
+
+    level = logging.DEBUG if verbose else logging.WARNING if quiet else logging.INFO
+    if _handler is not None:
+        for name in LOGGED_PACKAGES:
+            logging.getLogger(name).removeHandler(_handler)
+    _handler = logging.StreamHandler(sys.stderr)
+    _handler.setFormatter(logging.Formatter("%(message)s"))
+    for name in LOGGED_PACKAGES:
+        log = logging.getLogger(name)
+        log.setLevel(level)
+        log.addHandler(_handler)
+        log.propagate = False
+    set_progress(False if quiet else None)
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text
+
+
+def _convergence_errors() -> tuple[type[BaseException], ...]:
+    """Every non-convergence exception of the toolkit (one class once the packages agree)."""
+    found: list[type[BaseException]] = []
+    for module, name in (
+        ("constitutive.errors", "ConvergenceError"),
+        ("continuum.newton", "ConvergenceError"),
+        ("constitutive.mct.time_doubling", "ConvergenceError"),
+    ):
+        try:
+            found.append(getattr(importlib.import_module(module), name))
+        except (ImportError, AttributeError):
+            continue
+    return tuple(dict.fromkeys(found))
+
+
+def _silence_stdout() -> None:
+    """After a broken pipe: point stdout at /dev/null so the exit-time flush does not fail."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # not a real file (tests capture stdout)
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the console script; returns the process exit status."""
+    """Entry point of the console script; returns the exit status (:mod:`granular_rheology.exit_codes`)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    verbose, quiet = bool(getattr(args, "verbose", False)), bool(getattr(args, "quiet", False))
+    configure_logging(verbose, quiet)
     if not getattr(args, "func", None):
         parser.print_help()
-        return 2
+        return USAGE
+    where = f"{PROG} {args.command}"
+
+    def fail(code: int, message: str) -> int:
+        print(f"{where}: error: {message}", file=sys.stderr)
+        return code
+
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()
+        return status
+    except BrokenPipeError:
+        _silence_stdout()
+        return BROKEN_PIPE
+    except KeyboardInterrupt:
+        return fail(INTERRUPTED, "interrupted")
     except ValueError as exc:
-        print(f"granular-rheology {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        return fail(BAD_VALUE, _one_line(exc))
+    except OSError as exc:
+        return fail(OS_ERROR, _one_line(exc))
+    except Exception as exc:  # noqa: BLE001 - the last line of defence of a command line
+        if isinstance(exc, _convergence_errors()):
+            return fail(NOT_CONVERGED, f"did not converge: {_one_line(exc)}")
+        if verbose:
+            traceback.print_exc()
+        return fail(UNEXPECTED, f"unexpected {type(exc).__name__}: {_one_line(exc)}"
+                    + ("" if verbose else " (rerun with --verbose for the traceback)"))
 
 
 if __name__ == "__main__":  # pragma: no cover

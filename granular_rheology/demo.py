@@ -13,14 +13,20 @@
    incline and of the column, with the thresholds measured against atan(mu1), atan(mu2);
 5. writes ``report.md`` with the figures and a table of every number and where it came from.
 
+The folder is written as a set (:func:`granular_rheology.outputs.output_set`): everything goes
+into a temporary sibling folder that replaces ``out`` only when the report is complete, so an
+interrupted or failed run leaves the previous report as it was, and a reader never sees the
+files of two runs side by side. Progress is logged (:mod:`logging`, logger
+``granular_rheology.demo``); the command line shows it unless ``--quiet``.
+
 The solver's correlators are cached on disk (``cache_dir``), and numba caches its compiled code:
 a second run with unchanged inputs reuses both.
 """
 
 from __future__ import annotations
 
+import logging
 import os
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from constitutive import _checks as chk
 from constitutive import model as law_model
 from constitutive.calibration.forward import ForwardSettings
 from constitutive.calibration.inverse import inverse_calibration
@@ -35,7 +42,10 @@ from constitutive.calibration.plots import plot_fig5, plot_flow_curves, plot_mu_
 from constitutive.mct import ITTModel, glass_transition_packing_fraction
 from constitutive.params import GLASS_BEADS, LawParameters
 from constitutive.plotting import pyplot, save
+from granular_rheology.outputs import check_output_dir, output_set
 from granular_rheology.report import Report
+
+logger = logging.getLogger(__name__)
 
 
 def default_cache_dir() -> Path:
@@ -58,6 +68,9 @@ class DemoSettings:
     cache_dir: Path | None = field(default_factory=default_cache_dir)
     quiet: bool | None = None  #: None: progress on a terminal only
 
+    def __post_init__(self) -> None:
+        chk.restitution("eps", self.eps)
+
     def forward_settings(self) -> ForwardSettings:
         """The forward-calibration settings of the demo (smaller when reduced)."""
         model: dict[str, Any] = {}
@@ -73,14 +86,13 @@ class DemoSettings:
 
 
 class _Log:
-    def __init__(self, quiet: bool | None) -> None:
-        self.quiet = bool(quiet)
+    """Progress messages of one run, with the time since its start, at INFO level."""
+
+    def __init__(self) -> None:
         self.t0 = time.perf_counter()
 
     def __call__(self, msg: str) -> None:
-        if not self.quiet:
-            print(f"[{time.perf_counter() - self.t0:6.1f}s] {msg}", file=sys.stderr, flush=True)
-
+        logger.info("[%6.1fs] %s", time.perf_counter() - self.t0, msg)
 
 
 def plot_correlators(model: ITTModel, eps: float, phis: list[float], path: Path) -> Path:
@@ -135,11 +147,19 @@ def plot_fmu_ramp(ramp: dict[str, Any], path: Path) -> Path:
 
 
 def run_demo(settings: DemoSettings | None = None) -> Path:
-    """Run the whole job; returns the path of ``report.md``."""
+    """Run the whole job; returns the path of ``report.md`` (the folder is written as a set)."""
     s = settings or DemoSettings()
-    out = Path(s.out)
-    out.mkdir(parents=True, exist_ok=True)
-    log = _Log(s.quiet)
+    final = check_output_dir(s.out)
+    if s.cache_dir is not None and Path(s.cache_dir).resolve().is_relative_to(final.resolve()):
+        raise ValueError(f"cache_dir {str(s.cache_dir)!r} lies inside the output folder {str(final)!r}, "
+                         "which each run replaces; put the cache elsewhere")
+    with output_set(final, "demo") as out:
+        _run(s, out)
+    return final / "report.md"
+
+
+def _run(s: DemoSettings, out: Path) -> Path:
+    log = _Log()
     rep = Report(f"Granular rheology from three time scales: demo report (eps = {s.eps:g})")
     rep.section(
         "What this is",
@@ -152,7 +172,7 @@ def run_demo(settings: DemoSettings | None = None) -> Path:
 
     # 1. calibration --------------------------------------------------------------------------
     log("calibrating the law against the MCT solver (inverse, then forward)")
-    inv = inverse_calibration(s.target, s.forward_settings(), quiet=s.quiet)
+    inv = inverse_calibration(s.target, s.forward_settings(), executor="process", quiet=s.quiet)
     fc = inv.forward
     params = inv.law_parameters(s.target)
     param_file = params.save(out / "parameters.json", provenance=inv.provenance(s.target))
@@ -215,7 +235,7 @@ def run_demo(settings: DemoSettings | None = None) -> Path:
     demo_flows.run(params, out, rep, reduced=s.reduced, log=log)
 
     path = rep.write(out)
-    log(f"wrote {path}")
+    log("report complete")
     return path
 
 

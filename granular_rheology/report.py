@@ -6,6 +6,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from granular_rheology.outputs import atomic_write_text
+
 ORIGINS = ("input", "fitted", "predicted", "measured")
 
 
@@ -60,14 +62,12 @@ class Report:
         return "\n".join(out)
 
     def write(self, directory: str | Path) -> Path:
-        """Write ``report.md`` into ``directory`` (the figures must already be there)."""
+        """Write ``report.md`` into ``directory`` atomically (the figures must already be there)."""
         d = Path(directory)
         missing = [f for f in self.figures if not (d / f).is_file()]
         if missing:
             raise ValueError(f"report figures missing in {d}: {missing}")
-        path = d / "report.md"
-        path.write_text(self.markdown(), encoding="utf-8")
-        return path
+        return atomic_write_text(d / "report.md", self.markdown())
 
 
 def _fmt(v: float | str) -> str:

@@ -19,8 +19,8 @@ FIGURES = {
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
-    out = tmp_path_factory.mktemp("demo")
-    path = run_demo(DemoSettings(out=out, reduced=True, cache_dir=out / "cache", quiet=True))
+    base = tmp_path_factory.mktemp("demo")
+    path = run_demo(DemoSettings(out=base / "report", reduced=True, cache_dir=base / "cache", quiet=True))
     return path
 
 

@@ -1,21 +1,37 @@
-"""``granular-rheology calibrate``: fit the law to a CSV file of measurements."""
+"""``granular-rheology calibrate``: fit the law to a CSV file of measurements.
+
+The output folder is written as a set (:func:`granular_rheology.outputs.output_set`): the
+parameter file and the plots appear together, or (on an error or Ctrl-C) not at all, and the
+previous run's folder stays as it was.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
+import logging
+import math
+from pathlib import Path
 
 from constitutive.calibration import FORMS, calibrate_csv
 from constitutive.params import resolve
+from granular_rheology.jsonout import emit
+from granular_rheology.outputs import output_set
+
+log = logging.getLogger(__name__)
 
 
 def _bound(text: str) -> tuple[str, tuple[float, float]]:
+    """``NAME=LOW:HIGH`` with finite ``LOW < HIGH`` (argparse reports anything else)."""
     try:
         name, rng = text.split("=", 1)
-        lo, hi = rng.split(":", 1)
-        return name.strip(), (float(lo), float(hi))
+        lo, hi = (float(v) for v in rng.split(":", 1))
     except ValueError:
         raise argparse.ArgumentTypeError(f"bound must read NAME=LOW:HIGH, got {text!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise argparse.ArgumentTypeError(
+            f"bound {text!r}: LOW and HIGH must be finite numbers with LOW < HIGH"
+        )
+    return name.strip(), (lo, hi)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -38,7 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--bound", type=_bound, action="append", default=[], help="NAME=LOW:HIGH, repeatable")
     p.add_argument("--base", default="glass-beads", help="preset or file for the fields not fitted")
     p.add_argument("--no-plot", action="store_true", help="do not write the residual plot")
-    p.add_argument("--json", action="store_true", help="print the fit summary as JSON")
+    p.add_argument("--json", action="store_true", help="print the fit summary as strict JSON on stdout")
     p.set_defaults(func=run)
 
 
@@ -47,17 +63,17 @@ def run(args: argparse.Namespace) -> int:
         return run_solver(args)
     if args.data is None:
         raise ValueError("give a CSV file, or --from-solver")
-    result, _params, written = calibrate_csv(
-        args.data,
-        form=args.form,
-        out_dir=args.out,
-        bounds=dict(args.bound),
-        base=resolve(args.base),
-        plot=not args.no_plot,
-    )
+    base = resolve(args.base)
+    out = Path(args.out)
+    with output_set(out, "calibrate") as tmp:
+        result, _params, written = calibrate_csv(
+            args.data, form=args.form, out_dir=tmp, bounds=dict(args.bound), base=base,
+            plot=not args.no_plot,
+        )
+    written = [out / Path(w).name for w in written]
     summary = result.summary() | {"written": [str(w) for w in written]}
     if args.json:
-        print(json.dumps(summary, indent=2))
+        emit(summary)
         return 0
     print(f"fit {result.form} to {result.n_points} points: relative RMS residual {result.residual_rms:.3g}")
     for k, v in result.values.items():
@@ -69,28 +85,29 @@ def run(args: argparse.Namespace) -> int:
 
 def run_solver(args: argparse.Namespace) -> int:
     """Forward (or inverse, then forward) calibration; writes the parameter file and Fig. 5."""
-    from pathlib import Path
-
     from constitutive.calibration.forward import ForwardSettings, forward_calibration
     from constitutive.calibration.inverse import inverse_calibration
     from constitutive.calibration.plots import plot_fig5
 
     base = resolve(args.base)
     settings = ForwardSettings(eps=args.eps)
-    if args.inverse:
-        inv = inverse_calibration(base, settings)
-        fc, params, prov = inv.forward, inv.law_parameters(base), inv.provenance(base)
-    else:
-        fc = forward_calibration(settings)
-        params, prov = fc.law_parameters(base), fc.provenance(base)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    written = [params.save(out / "calibrated_parameters.json", provenance=prov)]
-    if not args.no_plot:
-        written.append(plot_fig5(fc, out / "fig5_mu_Pe.png"))
-        written.append(plot_fig5(fc, out / "fig5_mu_I.png", against="I"))
+    with output_set(out, "calibrate --from-solver") as tmp:
+        if args.inverse:
+            log.info("inverse calibration of the solver to %s, then the forward calibration", base.name)
+            inv = inverse_calibration(base, settings, executor="process")
+            fc, params, prov = inv.forward, inv.law_parameters(base), inv.provenance(base)
+        else:
+            log.info("forward calibration against the solver at eps = %g", args.eps)
+            fc = forward_calibration(settings, executor="process")
+            params, prov = fc.law_parameters(base), fc.provenance(base)
+        names = [params.save(tmp / "calibrated_parameters.json", provenance=prov).name]
+        if not args.no_plot:
+            names.append(plot_fig5(fc, tmp / "fig5_mu_Pe.png").name)
+            names.append(plot_fig5(fc, tmp / "fig5_mu_I.png", against="I").name)
+    written = [out / n for n in names]
     if args.json:
-        print(json.dumps(prov | {"written": [str(w) for w in written]}, indent=2, allow_nan=False))
+        emit(prov | {"written": [str(w) for w in written]})
         return 0
     print(f"calibrated law: mu1={params.mu1:.4g} mu2={params.mu2:.4g} I0={params.I0:.4g} M={params.M:.4g}")
     print(f"worst relative RMS of the fits over {len(fc.states)} packing fractions: {fc.worst_rms:.3g}")

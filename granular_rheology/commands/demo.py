@@ -13,7 +13,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=(
             "Calibrate the law against the embedded MCT solver (glass beads, eps = 0.85), build "
             "and run the FMU, run the inclined plane and column window checks, and write "
-            "DIR/report.md with PNG figures."
+            "DIR/report.md with PNG figures. DIR is replaced as a whole when the run completes "
+            "(an interrupted run leaves the previous report untouched); it must be new, empty or "
+            "a folder this command wrote."
         ),
     )
     p.add_argument("--out", default="granular-rheology-report", help="output directory")
@@ -22,7 +24,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--cache", default=None,
                    help="solver cache directory (default: ~/.cache/granular-rheology)")
     p.add_argument("--no-cache", action="store_true", help="do not cache the solver's results")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=run)
 
 
@@ -32,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     cache = None if args.no_cache else Path(args.cache) if args.cache else default_cache_dir()
     path = run_demo(
         DemoSettings(out=Path(args.out), eps=args.eps, reduced=args.reduced, cache_dir=cache,
-                     quiet=True if args.quiet else None)
+                     quiet=True if getattr(args, "quiet", False) else None)
     )
     print(path)
     return 0

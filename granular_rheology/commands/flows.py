@@ -1,26 +1,35 @@
 """``granular-rheology incline | column | window``: the 1D flow solvers from the command line.
 
 A thin layer over :mod:`continuum`: each subcommand parses its options, calls one library
-function and prints the result (text, or JSON with ``--json``), with an optional plot.
+function and prints the result (text, or strict JSON on stdout with ``--json``), with an
+optional plot (written atomically).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 
 import numpy as np
 
 import continuum
 from constitutive.params import resolve
+from continuum.incline import GRAVITY  # TODO(merge): continuum.GRAVITY once re-exported there
 from continuum.plots import plot_profiles, plot_window
+from granular_rheology.jsonout import emit
+
+
+def _time_in_units(name: str, value: float, unit: float) -> float:
+    """``value`` (in units of sqrt(h/g)) in seconds; a ValueError naming the value given."""
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f"{name} must be a positive number of time units sqrt(h/g), got {value!r}")
+    return value * unit
 
 
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params", default="glass-beads", metavar="FILE|PRESET",
                    help="parameter file or preset name (default: glass-beads)")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--json", action="store_true", help="print the result as strict JSON on stdout")
     p.add_argument("--plot", metavar="FILE", help="write a plot to FILE (png, pdf, svg)")
 
 
@@ -80,9 +89,13 @@ def run_incline(args: argparse.Namespace) -> int:
     """The ``incline`` subcommand."""
     params = resolve(args.params)
     if args.transient is not None:
-        unit = math.sqrt(args.depth / 9.81)
+        if not (math.isfinite(args.depth) and args.depth > 0.0):
+            raise ValueError(f"--depth must be a positive length [m], got {args.depth!r}")
+        unit = math.sqrt(args.depth / GRAVITY)
+        t_end = _time_in_units("--transient", args.transient, unit)
+        dt = _time_in_units("--dt", args.dt, unit)
         tr = continuum.solve_incline_transient(
-            params, args.slope, args.depth, args.transient * unit, args.dt * unit,
+            params, args.slope, args.depth, t_end, dt,
             n_elements=args.elements, order=args.order,
         )
         sol = tr.final
@@ -100,7 +113,7 @@ def run_incline(args: argparse.Namespace) -> int:
         **extra,
     }
     if args.json:
-        print(json.dumps(summary, indent=2))
+        emit(summary)
     else:
         for k, v in summary.items():
             if not isinstance(v, list):
@@ -127,7 +140,7 @@ def run_column(args: argparse.Namespace) -> int:
         "wall_stress_Pa": sol.wall_stress, "newton_iterations": sol.newton_iterations,
     }
     if args.json:
-        print(json.dumps(summary, indent=2))
+        emit(summary)
     else:
         for k, v in summary.items():
             print(f"{k:>30}: {v}")
@@ -153,7 +166,7 @@ def run_window(args: argparse.Namespace) -> int:
         res = continuum.column_window_scan(params, np.linspace(lo, hi, args.count), args.size,
                                            tolerance=args.tolerance, workers=args.workers)
     if args.json:
-        print(json.dumps(res.to_dict(), indent=2))
+        emit(res.to_dict())
     else:
         unit = "deg" if res.kind == "incline" else ""
         ref_s = "atan(mu1)" if res.kind == "incline" else "mu1"

@@ -1,38 +1,238 @@
-"""``granular-rheology fmu build [--params FILE] [--out DIR]``: build and validate the FMU."""
+"""``granular-rheology fmu build | validate | info | simulate``: the FMUs from the command line.
+
+``build`` dispatches, with lazy imports, to the builder of the model and backend chosen:
+
+=========  ==========  ==========================================  ============
+model      backend     builder                                     FMI versions
+=========  ==========  ==========================================  ============
+law        pythonfmu   ``fmu_build.build.build_fmu``               2
+law        native      ``fmu_build.native.build_native_fmu``       2, 3
+layer      pythonfmu   ``fmu_build.layer.build_layer_fmu``         2
+=========  ==========  ==========================================  ============
+
+and validates the result; a builder missing from this installation is a one-line error.
+``validate`` and ``info`` read any FMU; ``simulate`` runs one in FMPy with constant inputs.
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import io
 import sys
+from pathlib import Path
+from typing import Any
+
+from constitutive.params import resolve
+from granular_rheology.exit_codes import INVALID_FMU
+from granular_rheology.jsonout import emit
+from granular_rheology.outputs import atomic_write_text
+
+#: (model, backend) -> (module, function, FMI versions it builds).
+BUILDERS: dict[tuple[str, str], tuple[str, str, tuple[int, ...]]] = {
+    ("law", "pythonfmu"): ("fmu_build.build", "build_fmu", (2,)),
+    ("law", "native"): ("fmu_build.native", "build_native_fmu", (2, 3)),
+    ("layer", "pythonfmu"): ("fmu_build.layer", "build_layer_fmu", (2,)),
+}
+
+
+def builder(model: str, backend: str, fmi_version: int) -> Any:
+    """The build function of ``model`` with ``backend``; ValueError when it does not exist here."""
+    spec = BUILDERS.get((model, backend))
+    if spec is None:
+        available = ", ".join(f"{m}/{b}" for m, b in BUILDERS)
+        raise ValueError(f"no {backend} backend for the {model} model (available: {available})")
+    module, name, versions = spec
+    if fmi_version not in versions:
+        raise ValueError(f"the {model}/{backend} FMU is built for FMI {' or '.join(map(str, versions))}, "
+                         f"not --fmi-version {fmi_version}")
+    try:
+        return getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError):
+        raise ValueError(f"the {model} FMU with the {backend} backend is not available in this "
+                         f"installation ({module}.{name} not found)") from None
+
+
+def _report_problems(path: Path, problems: list[str]) -> int:
+    for problem in problems:
+        print(f"{path}: {problem}", file=sys.stderr)
+    return INVALID_FMU if problems else 0
 
 
 def _build(args: argparse.Namespace) -> int:
-    """Build ``GranularRheology.fmu`` into ``args.out`` and validate it; 0 when it is valid."""
-    from fmu_build import build_fmu, validate
+    """Build the FMU into ``args.out`` and validate it; 0 when it is valid."""
+    from fmu_build import validate
 
-    path = build_fmu(args.params, args.out)
+    build = builder(args.model, args.backend, args.fmi_version)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"--out {str(out)!r} is not a folder")
+    if (args.model, args.backend) == ("law", "pythonfmu"):
+        path = Path(build(args.params, out))
+    elif args.backend == "native":
+        path = Path(build(resolve(args.params), out, fmi_version=args.fmi_version))
+    else:
+        path = Path(build(resolve(args.params), out))
+    status = _report_problems(path, validate(path))
+    if args.json:
+        emit({"fmu": str(path), "model": args.model, "backend": args.backend,
+              "fmi_version": args.fmi_version, "valid": status == 0})
+    elif status == 0:
+        print(path)
+    return status
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from fmu_build import validate
+
+    path = _existing(args.fmu)
     problems = validate(path)
-    for problem in problems:
-        print(f"{path}: {problem}", file=sys.stderr)
-    if problems:
-        return 1
-    print(path)
+    if args.json:
+        emit({"fmu": str(path), "problems": problems, "valid": not problems})
+        return INVALID_FMU if problems else 0
+    status = _report_problems(path, problems)
+    if status == 0:
+        print(f"{path}: valid")
+    return status
+
+
+def _existing(name: str) -> Path:
+    path = Path(name)
+    if not path.is_file():
+        raise FileNotFoundError(f"no FMU file {name!r}")
+    return path
+
+
+def describe(path: str | Path) -> dict[str, Any]:
+    """What an FMU's model description says: identity, interfaces, platforms and variables."""
+    from fmpy import read_model_description
+
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as exc:  # noqa: BLE001 - FMPy raises many kinds for a broken archive
+        raise ValueError(f"{str(path)!r} is not a readable FMU: {exc}") from None
+    interfaces = [name for name, kind in (("co-simulation", md.coSimulation),
+                                          ("model exchange", md.modelExchange)) if kind is not None]
+    platforms = _platforms(Path(path))
+    variables = [
+        {"name": v.name, "valueReference": v.valueReference, "causality": v.causality,
+         "variability": v.variability, "type": v.type, "start": v.start,
+         "unit": getattr(v, "unit", None) or getattr(getattr(v, "declaredType", None), "unit", None),
+         "description": v.description}
+        for v in md.modelVariables
+    ]
+    return {"fmu": str(path), "modelName": md.modelName, "fmiVersion": md.fmiVersion, "guid": md.guid,
+            "generationTool": md.generationTool, "description": md.description, "interfaces": interfaces,
+            "platforms": platforms, "variables": variables}
+
+
+def _platforms(path: Path) -> list[str]:
+    import zipfile
+
+    with zipfile.ZipFile(path) as z:
+        names = {n.split("/")[1] for n in z.namelist() if n.startswith("binaries/") and n.count("/") >= 2}
+    return sorted(n for n in names if n)
+
+
+def _info(args: argparse.Namespace) -> int:
+    info = describe(_existing(args.fmu))
+    if args.json:
+        emit(info)
+        return 0
+    print(f"{info['modelName']}  FMI {info['fmiVersion']}  ({', '.join(info['interfaces'])})")
+    print(f"  guid {info['guid']}, generated by {info['generationTool']}")
+    print(f"  platforms: {', '.join(info['platforms']) or 'none (source only)'}")
+    print(f"  {'name':<22} {'vr':>3} {'causality':<17} {'variability':<11} {'start':>12}  unit")
+    for v in info["variables"]:
+        start = "" if v["start"] is None else str(v["start"])
+        print(f"  {v['name']:<22} {v['valueReference']:>3} {v['causality']:<17} {v['variability']:<11} "
+              f"{start:>12}  {v['unit'] or ''}")
+    return 0
+
+
+def _assignment(text: str) -> tuple[str, float]:
+    try:
+        name, value = text.split("=", 1)
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE with a number, got {text!r}") from None
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    import numpy as np
+    from fmpy import simulate_fmu
+
+    path = _existing(args.fmu)
+    names = {v["name"] for v in describe(path)["variables"]}
+    start = dict(args.set)
+    unknown = sorted(set(start) - names) + sorted(set(args.output or ()) - names)
+    if unknown:
+        raise ValueError(f"no variable {unknown[0]!r} in {str(path)!r} (see: granular-rheology fmu info)")
+    if not (args.stop_time > 0 and args.step_size > 0):
+        raise ValueError(
+            f"--stop-time and --step-size must be > 0, got {args.stop_time!r} and {args.step_size!r}"
+        )
+    result = simulate_fmu(str(path), start_time=0.0, stop_time=args.stop_time, step_size=args.step_size,
+                          start_values=start, output=args.output or None)
+    columns = {name: np.asarray(result[name], dtype=float) for name in result.dtype.names}
+    if args.json:
+        emit({"fmu": str(path), "start_values": start, **columns})
+    text = io.StringIO()
+    text.write(",".join(columns) + "\n")
+    for row in zip(*columns.values(), strict=True):
+        text.write(",".join(repr(float(x)) for x in row) + "\n")
+    if args.out:
+        atomic_write_text(args.out, text.getvalue())
+    elif not args.json:
+        sys.stdout.write(text.getvalue())
     return 0
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add the ``fmu`` subcommand (with its ``build`` action) to ``subparsers``."""
+    """Add the ``fmu`` subcommand with its ``build``, ``validate``, ``info``, ``simulate`` actions."""
     parser = subparsers.add_parser(
-        "fmu", help="FMI 2.0 co-simulation FMU of the law",
-        description="Build the FMI 2.0 co-simulation FMU of the law (pythonfmu) and validate it.",
+        "fmu", help="build, validate, describe and run FMUs of the law and of the inclined layer",
+        description="FMI co-simulation FMUs of the law (pythonfmu or native C) and of the inclined "
+        "layer: build, validate, show the model description, simulate in FMPy.",
     )
     actions = parser.add_subparsers(dest="fmu_command", metavar="ACTION", required=True)
     build = actions.add_parser(
-        "build", help="build GranularRheology.fmu and validate it",
-        description="Build GranularRheology.fmu (defaults from the parameter file or the glass-bead "
-        "preset), then validate it with FMPy and the FMU's own checks.",
+        "build", help="build an FMU and validate it",
+        description="Build an FMU (defaults from the parameter file or the glass-bead preset), then "
+        "validate it with FMPy and the FMU's own checks. The law with pythonfmu is "
+        "GranularRheology.fmu (FMI 2.0).",
     )
+    build.add_argument("--model", choices=("law", "layer"), default="law", help="what the FMU computes")
+    build.add_argument("--backend", choices=("pythonfmu", "native"), default="pythonfmu",
+                       help="pythonfmu (needs Python in the host) or native C (default: pythonfmu)")
+    build.add_argument("--fmi-version", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
     build.add_argument("--params", metavar="FILE", default=None,
                        help="parameter file or preset name (default: glass-beads)")
     build.add_argument("--out", metavar="DIR", default=".", help="output folder (default: .)")
+    build.add_argument("--json", action="store_true", help="print the result as strict JSON on stdout")
     build.set_defaults(func=_build)
+
+    val = actions.add_parser("validate", help="validate an FMU (FMPy and the toolkit's checks)")
+    val.add_argument("fmu", metavar="FMU")
+    val.add_argument("--json", action="store_true", help="print the findings as strict JSON on stdout")
+    val.set_defaults(func=_validate)
+
+    info = actions.add_parser("info", help="show an FMU's model description: interfaces, variables")
+    info.add_argument("fmu", metavar="FMU")
+    info.add_argument("--json", action="store_true", help="print the description as strict JSON on stdout")
+    info.set_defaults(func=_info)
+
+    sim = actions.add_parser(
+        "simulate", help="run an FMU in FMPy with constant inputs, print the outputs as CSV",
+        description="Simulate an FMU in FMPy from t = 0 with inputs and parameters held at the "
+        "values given by --set, and print the outputs over time as CSV (or JSON).",
+    )
+    sim.add_argument("fmu", metavar="FMU")
+    sim.add_argument("--set", type=_assignment, action="append", default=[], metavar="NAME=VALUE",
+                     help="start value of an input or parameter, repeatable")
+    sim.add_argument("--output", action="append", metavar="NAME", help="an output to record, repeatable")
+    sim.add_argument("--stop-time", type=float, default=1.0, help="end time [s] (default 1)")
+    sim.add_argument("--step-size", type=float, default=0.01, help="communication step [s] (default 0.01)")
+    sim.add_argument("--out", metavar="FILE", help="CSV file (default: stdout, unless --json)")
+    sim.add_argument("--json", action="store_true", help="print the time series as strict JSON on stdout")
+    sim.set_defaults(func=_simulate)

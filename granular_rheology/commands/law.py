@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
-import math
 
 import numpy as np
 
 from constitutive import model
 from constitutive.params import resolve
+from granular_rheology.jsonout import emit
 
 DEFAULT_RATES = (0.01, 0.1, 1.0, 10.0, 100.0)
 
@@ -26,46 +25,37 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--pressure", type=float, default=100.0, help="pressure [Pa] (default 100)")
     p.add_argument("--fluid-viscosity", type=float, default=None, help="fluid viscosity [Pa s]")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--json", action="store_true", help="print the rows as strict JSON on stdout")
     p.set_defaults(func=run)
 
 
 def table(params_spec: str, rates: list[float], pressure: float, eta: float | None) -> dict:
-    """The evaluated rows as a JSON-ready dict (non-finite viscosities as strings)."""
+    """The evaluated rows (infinite values stay floats; :mod:`granular_rheology.jsonout` maps them)."""
     params = resolve(params_spec)
     gdot = np.asarray(rates, dtype=float)
     state = model.evaluate(params, gdot, np.full_like(gdot, pressure), eta)
     rows = []
     for k, g in enumerate(gdot):
-        visc = float(np.atleast_1d(state.effective_viscosity)[k])
         rows.append(
             {
                 "shear_rate": float(g),
                 "pressure": pressure,
                 "mu": float(np.atleast_1d(state.mu)[k]),
                 "shear_stress": float(np.atleast_1d(state.shear_stress)[k]),
-                "effective_viscosity": visc if math.isfinite(visc) else "inf",
-                "inertial_number": _finite_or_str(np.atleast_1d(state.inertial_number)[k]),
-                "viscous_number": _finite_or_str(np.atleast_1d(state.viscous_number)[k]),
-                "weissenberg_number": _finite_or_str(np.atleast_1d(state.weissenberg_number)[k]),
+                "effective_viscosity": float(np.atleast_1d(state.effective_viscosity)[k]),
+                "inertial_number": float(np.atleast_1d(state.inertial_number)[k]),
+                "viscous_number": float(np.atleast_1d(state.viscous_number)[k]),
+                "weissenberg_number": float(np.atleast_1d(state.weissenberg_number)[k]),
                 "regime": model.regime(params, float(g), pressure, eta).label,
             }
         )
     return {"parameters": params.to_dict(), "rows": rows}
 
 
-def _cell(v: float | str) -> str:
-    return f"{v:9.3g}" if isinstance(v, float) else f"{v:>9}"
-
-
-def _finite_or_str(x: float) -> float | str:
-    return float(x) if math.isfinite(x) else "inf"
-
-
 def run(args: argparse.Namespace) -> int:
     out = table(args.params, args.shear_rate, args.pressure, args.fluid_viscosity)
     if args.json:
-        print(json.dumps(out, indent=2, allow_nan=False))
+        emit(out)
         return 0
     p = out["parameters"]
     print(
@@ -79,12 +69,8 @@ def run(args: argparse.Namespace) -> int:
     )
     print(head)
     for r in out["rows"]:
-        eta = r["effective_viscosity"]
-        eta_s = f"{eta:11.4g}" if isinstance(eta, float) else f"{eta:>11}"
-        wi_s = _cell(r["weissenberg_number"])
-        x_s = _cell(r[key])
         print(
             f"{r['shear_rate']:11.4g} {r['pressure']:9.4g} {r['mu']:8.4f} {r['shear_stress']:10.4g} "
-            f"{eta_s} {x_s} {wi_s}  {r['regime']}"
+            f"{r['effective_viscosity']:11.4g} {r[key]:9.3g} {r['weissenberg_number']:9.3g}  {r['regime']}"
         )
     return 0

@@ -5,40 +5,47 @@ Subcommands:
   state       one granular state (phi, eps) at a Peclet number (0: quiescent)
   flow-curve  sigma, P, mu, I over a logarithmic range of Pe at fixed (phi, eps)
   bagnold     the Bagnold state (P_D = 0) of (phi, eps)
-``--plot FILE`` draws Phi(t) on a logarithmic time axis (correlator, state).
+``--plot FILE`` draws Phi(t) on a logarithmic time axis (correlator, state). ``--json`` prints
+the summary as strict JSON on standard output (then the CSV goes only to ``--out FILE``); files
+are written atomically.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
-import json
+import io
 import sys
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 
 import numpy as np
 
 from constitutive import mct
+from granular_rheology.jsonout import emit
+from granular_rheology.outputs import atomic_write_text
 
 
-def _write_csv(path: str | None, columns: Mapping[str, Sequence[float]]) -> None:
+def _csv_text(columns: Mapping[str, Sequence[float]]) -> str:
     names = list(columns)
     rows = zip(*(np.asarray(columns[n], dtype=float) for n in names), strict=True)
-    fh = sys.stdout if path in (None, "-") else open(path, "w", newline="")  # noqa: SIM115
-    try:
-        w = csv.writer(fh)
-        w.writerow(names)
-        for r in rows:
-            w.writerow([repr(float(x)) for x in r])
-    finally:
-        if fh is not sys.stdout:
-            fh.close()
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(names)
+    for r in rows:
+        w.writerow([repr(float(x)) for x in r])
+    return buf.getvalue()
 
 
-def _write_json(path: str | None, data: Mapping[str, object]) -> None:
-    if path:
-        Path(path).write_text(json.dumps(data, indent=2, default=float) + "\n")
+def _write(
+    args: argparse.Namespace, columns: Mapping[str, Sequence[float]], info: Mapping[str, object]
+) -> None:
+    """The CSV to ``--out`` (stdout without ``--out`` and ``--json``), the summary with ``--json``."""
+    if args.out not in (None, "-"):
+        atomic_write_text(args.out, _csv_text(columns))
+    elif not args.json:
+        sys.stdout.write(_csv_text(columns))
+    if args.json:
+        emit(info)
 
 
 def _plot(path: str, sol: mct.CorrelatorSolution, title: str) -> None:
@@ -61,7 +68,7 @@ def _summary(sol: mct.CorrelatorSolution) -> dict[str, float]:
         "tau_level": sol.tau_level,
         "integral_phi": sol.integrate(),
         "t_max": float(sol.t[-1]),
-        "n_points": float(len(sol.t)),
+        "n_points": len(sol.t),
     }
 
 
@@ -94,8 +101,7 @@ def _run_correlator(args: argparse.Namespace) -> int:
         t_max=args.t_max,
         cache_dir=args.cache_dir,
     )
-    _write_csv(args.out, {"t": sol.t, "phi": sol.phi})
-    _write_json(args.json, {"v1": args.v1, "v2": args.v2, **_summary(sol)})
+    _write(args, {"t": sol.t, "phi": sol.phi}, {"v1": args.v1, "v2": args.v2, **_summary(sol)})
     if args.plot:
         _plot(args.plot, sol, f"v1={args.v1:g}, v2={args.v2:g}")
     return 0
@@ -121,8 +127,7 @@ def _run_state(args: argparse.Namespace) -> int:
     if args.pe > 0:
         sigma, pressure = model.stress_pressure(args.phi, args.eps, args.pe)
         info.update(sigma=sigma, pressure=pressure, mu=sigma / pressure)
-    _write_csv(args.out, {"t": sol.t, "phi": sol.phi})
-    _write_json(args.json, info)
+    _write(args, {"t": sol.t, "phi": sol.phi}, info)
     if args.plot:
         _plot(args.plot, sol, f"phi={args.phi:g}, eps={args.eps:g}, Pe={args.pe:g}")
     return 0
@@ -132,10 +137,7 @@ def _run_flow_curve(args: argparse.Namespace) -> int:
     pe = np.logspace(np.log10(args.pe_min), np.log10(args.pe_max), args.n)
     fields = _model(args).__dict__
     fc = mct.flow_curve(args.phi, args.eps, pe, **fields)
-    _write_csv(args.out, fc.as_columns())
-    _write_json(
-        args.json, {"phi": args.phi, "eps": args.eps, **{k: v.tolist() for k, v in fc.as_columns().items()}}
-    )
+    _write(args, fc.as_columns(), {"phi": args.phi, "eps": args.eps, **fc.as_columns()})
     return 0
 
 
@@ -143,8 +145,7 @@ def _run_bagnold(args: argparse.Namespace) -> int:
     fields = _model(args).__dict__
     pe, sigma, pressure, mu, inertial = mct.bagnold_state(args.phi, args.eps, **fields)
     row = {"Pe": [pe], "sigma": [sigma], "pressure": [pressure], "mu": [mu], "I": [inertial]}
-    _write_csv(args.out, row)
-    _write_json(args.json, {"phi": args.phi, "eps": args.eps, **{k: v[0] for k, v in row.items()}})
+    _write(args, row, {"phi": args.phi, "eps": args.eps, **{k: v[0] for k, v in row.items()}})
     return 0
 
 
@@ -154,8 +155,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--n-block", type=int, default=512, help="points per block")
     p.add_argument("--t-max", type=float, default=1e12, help="last time (reduced)")
     p.add_argument("--cache-dir", default=None, help="on-disk correlator cache")
-    p.add_argument("--out", default=None, help="CSV output (default stdout)")
-    p.add_argument("--json", default=None, help="JSON summary output")
+    p.add_argument("--out", default=None, metavar="FILE",
+                   help="CSV output file (default: stdout, unless --json)")
+    p.add_argument("--json", action="store_true", help="print the summary as strict JSON on stdout")
 
 
 def _granular(p: argparse.ArgumentParser) -> None:

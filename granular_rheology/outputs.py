@@ -1,0 +1,111 @@
+"""Outputs written atomically, one file or a whole set of files at a time.
+
+- :func:`atomic_write_text` writes a temporary file in the target's directory and renames it
+  over the target (``os.replace``): a reader sees the old file or the new one, never a part.
+- :func:`output_set` is a context manager for a folder of results (a report, a calibration):
+  the files go into a temporary sibling folder, which replaces the target folder only when
+  the whole set is complete. The swap is one ``renameat2(RENAME_EXCHANGE)`` where Linux offers
+  it (then two renames); a reader never sees files of two runs side by side. An interrupted
+  or failed run leaves the previous complete folder untouched and no temporary folder behind.
+
+A folder that :func:`output_set` replaces carries a marker file (:data:`MARKER`); a non-empty
+folder without it (the user's own files) is never replaced: that is a ``ValueError``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import ctypes.util
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+#: The file that marks a folder as written (and replaceable) by :func:`output_set`.
+MARKER = ".granular-rheology-output"
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` through a temporary file in the same folder."""
+    out = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, out)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return out
+
+
+def check_output_dir(path: str | Path) -> Path:
+    """``path`` as a folder that :func:`output_set` may create or replace; raise otherwise.
+
+    A path that is a file (or lies under one) is a ``NotADirectoryError``; a non-empty folder
+    that this toolkit did not write is a ``ValueError`` naming it.
+    """
+    out = Path(path)
+    for parent in [out, *out.parents]:
+        if parent.exists() and not parent.is_dir():
+            raise NotADirectoryError(f"output path {str(out)!r}: {str(parent)!r} is not a folder")
+        if parent.exists():
+            break
+    if out.is_dir() and any(out.iterdir()) and not (out / MARKER).is_file():
+        raise ValueError(
+            f"output folder {str(out)!r} is not empty and was not written by granular-rheology "
+            f"(no {MARKER}); choose a new or empty folder"
+        )
+    return out
+
+
+@contextlib.contextmanager
+def output_set(path: str | Path, what: str = "") -> Iterator[Path]:
+    """Yield a temporary folder to write into; on success it becomes ``path`` (module docstring)."""
+    out = check_output_dir(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.new-"))
+    try:
+        yield tmp
+        files = sorted(p.relative_to(tmp).as_posix() for p in tmp.rglob("*") if p.is_file())
+        (tmp / MARKER).write_text(json.dumps({"what": what, "files": files}, indent=1) + "\n")
+        _publish(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _publish(new: Path, out: Path) -> None:
+    """Make ``new`` be ``out``: a rename if ``out`` does not exist, else a swap."""
+    if not out.exists():
+        os.rename(new, out)
+        return
+    check_output_dir(out)  # still ours (checked again: time has passed since the start)
+    if _exchange(new, out):
+        shutil.rmtree(new, ignore_errors=True)  # now holds the previous run
+        return
+    old = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.old-"))
+    os.rmdir(old)
+    os.rename(out, old)
+    try:
+        os.rename(new, out)
+    except BaseException:
+        os.rename(old, out)
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths atomically with Linux ``renameat2(RENAME_EXCHANGE)``; False if unavailable."""
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    rc = renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange)
+    return rc == 0
