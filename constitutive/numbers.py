@@ -166,7 +166,7 @@ def peclet_number(shear_rate: ArrayLike, omega_c: ArrayLike) -> Float:
 def inertial_number_from_peclet(
     Pe: ArrayLike, phi: ArrayLike, reduced_pressure: ArrayLike, chi: str = "pade45"
 ) -> Float:
-    """``I = Pe * 24 chi sqrt(phi) / sqrt(pi * P/(nT))`` (DESIGN.md; paper Fig. 4: I proportional to Pe).
+    """``I = Pe * 24 chi sqrt(phi) / sqrt(pi * P/(nT))`` (docs/equations.md; paper Fig. 4).
 
     With ``rho_p = m n / phi`` the grain material density, ``I = gdot d sqrt(rho_p/P)`` and
     ``omega_c`` of ``collision_frequency`` give this identity exactly; ``reduced_pressure`` is

@@ -36,7 +36,10 @@ def save(fig: Any, path: str | Path) -> Path:
     fmt = out.suffix.lstrip(".").lower() or "png"
     try:
         fig.tight_layout()
-        fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
+        try:
+            fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
+        except OSError as exc:  # name the file asked for, not the temporary one
+            raise OSError(exc.errno, f"cannot write {str(out)!r}: {exc.strerror}") from None
         try:
             with os.fdopen(fd, "wb") as fh:
                 fig.savefig(fh, dpi=DPI, format=fmt)

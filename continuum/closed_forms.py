@@ -43,7 +43,7 @@ def bagnold_profile(
 
     Dry grains (Bagnold profile; e.g. GDR MiDi, Eur. Phys. J. E 14, 341, 2004):
     ``u = (2/3) I_zeta sqrt(rho_b g cos(zeta)/rho_p)/d (h^(3/2) - (h - z)^(3/2))``, which is the
-    formula of DESIGN.md with ``rho_b = rho_p phi`` for a dry layer. Suspension, with
+    formula of docs/equations.md with ``rho_b = rho_p phi`` for a dry layer. Suspension, with
     ``gdot = J P/eta_f`` (a semi-Poiseuille profile, Cassar et al. 2005 in the viscous regime):
     ``u = J_zeta rho_b g cos(zeta)/eta_f (h z - z^2/2)``. Here ``I_zeta`` (``J_zeta``) is
     :func:`window_number` at ``tan(zeta)``.

@@ -1,6 +1,6 @@
 """The vertical column (chute): flow between two rough walls 2W apart, 1D across the width.
 
-Model (DESIGN.md), y in [-W, W], gravity along the channel::
+Model (docs/equations.md, section "Vertical column"), y in [-W, W], gravity along the channel::
 
     rho_m du/dt = d tau/dy + rho_b g,   P = P_w (uniform),   u(-W) = u(W) = 0
 

@@ -1,6 +1,6 @@
 """The inclined plane: a layer of depth h on a rough base at slope zeta, 1D across the depth.
 
-Model (DESIGN.md, "The continuum solvers"), z in [0, h] from the base::
+Model (docs/equations.md, section "Continuum model"), z in [0, h] from the base::
 
     rho_m du/dt = d tau/dz + rho_b g sin(zeta),   P(z) = rho_b g cos(zeta) (h - z)
     tau = mu(I or J, Wi) P sign(du/dz),   u(0) = 0,   tau(h) = 0

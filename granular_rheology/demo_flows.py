@@ -33,7 +33,7 @@ def run(
                   "z [m]", reference={"u [m/s]": exact})
     rep.number("incline surface velocity (25 deg, h = 1 cm)", sol.surface_velocity, "m/s", "measured",
                "scikit-fem, 200 graded P2 elements")
-    rep.number("relative error vs Bagnold profile", err, "-", "measured", "closed form (DESIGN.md)")
+    rep.number("relative error vs Bagnold profile", err, "-", "measured", "closed form (docs/equations.md)")
     rep.number("basal stress / weight component - 1", sol.basal_stress / sol.weight_component - 1.0, "-",
                "measured", "momentum balance")
 

@@ -32,7 +32,7 @@ def _errors(order, grading, ns):
 
 
 def test_p2_with_200_graded_elements_reaches_1e_6_in_surface_velocity():
-    # Bagnold profile: DESIGN.md, u_s = (2/3) I_zeta sqrt(phi g cos)/d h^(3/2).
+    # Bagnold profile: docs/equations.md ('Inclined plane'), u_s = (2/3) I_zeta sqrt(phi g cos)/d h^(3/2).
     s = solve_incline_steady(GLASS_BEADS, 25.0, H, n_elements=200, order=2)
     assert abs(s.surface_velocity / _surface(GLASS_BEADS, 25.0) - 1.0) < 1e-6
 

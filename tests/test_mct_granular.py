@@ -1,4 +1,4 @@
-"""Granular mapping and ITT rheology: the paper's Figs. 1-4 qualitatively (issue 3; DESIGN.md)."""
+"""Granular mapping and ITT rheology: the paper's Figs. 1-4 qualitatively (issue 3; docs/equations.md)."""
 
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ PHI_G = glass_transition_packing_fraction(EPS)
 
 @pytest.mark.parametrize(("eps", "phi_g"), [(1.0, 0.516), (0.9, 0.522), (0.5, 0.548), (1e-12, 0.586)])
 def test_phi_g_reproduces_kranz_sperl_zippelius_2010(eps, phi_g):
-    # Kranz, Sperl & Zippelius, PRL 104, 225701 (2010), values of DESIGN.md
+    # Kranz, Sperl & Zippelius, PRL 104, 225701 (2010), values of docs/equations.md
     assert glass_transition_packing_fraction(eps) == pytest.approx(phi_g, abs=1e-9)
 
 

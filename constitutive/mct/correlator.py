@@ -65,7 +65,7 @@ def solve_correlator(
     max_iterations: int = 50,
     cache_dir: str | os.PathLike[str] | None = None,
 ) -> CorrelatorSolution:
-    """Solve the sheared schematic F12 memory equation (eqMCT; DESIGN.md).
+    """Solve the sheared schematic F12 memory equation (eqMCT; docs/equations.md, 'The schematic MCT model').
 
         alpha*Phi'' + nu*Phi' + omega2*Phi + omega2 * int_0^t m(t-s) Phi'(s) ds = 0
         m(x) = (v1*Phi(x) + v2*Phi(x)^2) * h(shear_rate * x)

@@ -5,12 +5,12 @@ Reduced units: time by the Enskog collision frequency ``omega_c`` (see
 ``omega2`` of ``omega_c^2``.
 
 - Glass transition ``phi_g(eps)``: monotone (PCHIP) interpolation of the values of Kranz, Sperl &
-  Zippelius, PRL 104, 225701 (2010), as quoted in DESIGN.md: 0.516 (eps = 1), 0.522 (0.9),
+  Zippelius, PRL 104, 225701 (2010), (docs/equations.md, 'Granular mapping'): 0.516 (eps = 1), 0.522 (0.9),
   0.548 (0.5), 0.586 (eps -> 0).
 - Separation parameter ``sigma = scale * (phi - phi_g)/phi_g`` (``scale`` is the documented
   phi-mapping parameter, default 1: sigma equals the relative distance to the transition).
 - Effective couplings on the F12 model with fixed ``v2`` (default 2, the common convention,
-  DESIGN.md): ``v1 = v1c(v2) + sigma * lam/(1 - lam)`` with ``lam = 1/sqrt(v2)`` and
+  docs/equations.md): ``v1 = v1c(v2) + sigma * lam/(1 - lam)`` with ``lam = 1/sqrt(v2)`` and
   ``v1c = 2 sqrt(v2) - v2``; for ``v2 = 2`` this is ``v1 = 2(sqrt 2 - 1) + sigma/(sqrt 2 - 1)``.
   The effective couplings are those of the kernel ``Omega^2 * A(eps) * (v1 Phi + v2 Phi^2)``
   *with* ``A`` absorbed: the transition of the full theory, where Kranz et al. found ``phi_g``,
@@ -35,7 +35,7 @@ from scipy.interpolate import PchipInterpolator
 from constitutive import _checks as chk
 from constitutive.mct import f12
 
-#: (eps, phi_g) of Kranz, Sperl & Zippelius, PRL 104, 225701 (2010), values quoted in DESIGN.md.
+#: (eps, phi_g) of Kranz, Sperl & Zippelius, PRL 104, 225701 (2010), (docs/equations.md, 'Granular mapping').
 KSZ2010_GLASS_TRANSITION: tuple[tuple[float, float], ...] = (
     (0.0, 0.586),
     (0.5, 0.548),

@@ -1,7 +1,7 @@
 """ITT shear stress and pressure of the schematic model, flow curves and the power balance.
 
 All stresses are reduced by ``n T`` and rates by the collision frequency ``omega_c``
-(``Pe = gdot/omega_c``). Schematic form of eqRheo/eqF (DESIGN.md):
+(``Pe = gdot/omega_c``). Schematic form of eqRheo/eqF (docs/equations.md, 'ITT stress and pressure'):
 
     sigma/(nT) = (1+eps)/2 * v_sigma * Pe * int_0^inf Phi^2(t) w(Pe t) dt
     P/(nT)     = P0/(nT) + (1+eps)/2 * v_P * Pe * int_0^inf (Pe t) Phi^2(t) w(Pe t) dt
@@ -42,7 +42,7 @@ DECAY_LEVEL = 1e-4
 
 
 def enskog_pressure(phi: float, eps: float, chi: str = "pade45") -> float:
-    """``P0/(nT) = 1 + 2 (1 + eps) phi chi(phi)`` (granular Enskog pressure; DESIGN.md, eqRheo)."""
+    """``P0/(nT) = 1 + 2 (1 + eps) phi chi(phi)`` (granular Enskog pressure; eqRheo; docs/equations.md)."""
     p = float(chk.packing_fraction("phi", phi))
     e = float(chk.restitution("eps", eps))
     return 1.0 + 2.0 * (1.0 + e) * p * float(contact_value(p, chi))

@@ -32,7 +32,7 @@ ADVECTION_FORMS = ("lorentzian", "gaussian")
 def lorentzian_advection(x: ArrayLike, gamma_c: float) -> np.ndarray | float:
     """Lorentzian advection factor ``h(x) = 1/(1 + (x/gamma_c)^2)`` of the accumulated strain ``x``.
 
-    Fuchs & Cates, Faraday Discuss. 123, 267 (2003) (the F12(gdot) model); DESIGN.md.
+    Fuchs & Cates, Faraday Discuss. 123, 267 (2003) (the F12(gdot) model); docs/equations.md.
     """
     g = float(chk.positive("gamma_c", gamma_c))
     xx = np.asarray(x, dtype=float) / g
@@ -75,7 +75,7 @@ class F1Kernel:
 
 @dataclass(frozen=True)
 class ShearedF12Kernel:
-    """Sheared F12 kernel ``K = prefactor * (v1*Phi + v2*Phi^2) * h(shear_rate * t)`` (DESIGN.md).
+    """Sheared F12 kernel ``K = prefactor * (v1*Phi + v2*Phi^2) * h(shear_rate * t)`` (docs/equations.md).
 
     With ``prefactor = Omega^2`` and ``v1, v2`` the effective couplings (``A(eps)`` included) this
     is ``Omega^2 * m`` of eqMCT in the schematic form; ``shear_rate = 0`` gives the quiescent F12

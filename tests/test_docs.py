@@ -1,0 +1,86 @@
+"""The repository stands alone: docs/equations.md names every equation label the code cites,
+points at functions that exist, and no file names a design note outside the repository (issue 13)."""
+
+import importlib
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs" / "equations.md"
+PACKAGES = ("constitutive", "continuum", "fmu_build", "granular_rheology")
+SKIP_DIRS = {".git", ".venv", "venv", "build", "dist", "node_modules", "__pycache__"}
+
+#: A paper label as the code cites it: eqmu3, eqmMCT, eqReferee, eqS3, ... (not "equation").
+LABEL = re.compile(r"\beq(?:mu[A-Za-z0-9]*|m[A-Z][A-Za-z0-9]*|[A-Z][A-Za-z0-9]*)\b")
+#: Names of notes that live outside the repository (split so that this file does not match).
+OUTSIDE = ("DESIGN" + ".md", "STYLE" + ".md", "shared" + "/")
+
+
+def _files(suffixes, roots=(ROOT,)):
+    for root in roots:
+        for path in sorted(root.rglob("*")):
+            rel = path.relative_to(ROOT).parts
+            if any(p in SKIP_DIRS or p.endswith(".egg-info") for p in rel):
+                continue
+            if path.is_file() and path.suffix in suffixes:
+                yield path
+
+
+def _table_rows():
+    text = DOCS.read_text(encoding="utf-8")
+    section = text.split("## Equation table", 1)[1].split("\n## ", 1)[0]
+    rows = [r for r in section.splitlines() if r.startswith("| eq")]
+    return [[c.strip() for c in r.strip("|").split("|")] for r in rows]
+
+
+def test_no_file_names_a_note_outside_the_repository():
+    hits = []
+    for path in _files({".py", ".md", ".toml", ".cff", ".txt", ".cfg"}):
+        text = path.read_text(encoding="utf-8", errors="replace")
+        for k, line in enumerate(text.splitlines(), 1):
+            hits += [f"{path.relative_to(ROOT)}:{k}: {name}" for name in OUTSIDE if name in line]
+    assert not hits, "\n".join(hits)
+
+
+def test_every_label_the_code_cites_is_in_the_equation_table():
+    cited: dict[str, str] = {}
+    for path in _files({".py", ".c", ".h"}, [ROOT / p for p in PACKAGES]):
+        for label in LABEL.findall(path.read_text(encoding="utf-8", errors="replace")):
+            cited.setdefault(label, str(path.relative_to(ROOT)))
+    assert len(cited) >= 20  # the pattern finds the labels (eqmu3, eqReferee, ...)
+    listed = {row[0] for row in _table_rows()}
+    missing = {label: where for label, where in cited.items() if label not in listed}
+    assert not missing, f"labels cited in code but not in {DOCS.name}'s table: {missing}"
+
+
+def test_table_rows_are_complete_and_unique():
+    rows = _table_rows()
+    labels = [r[0] for r in rows]
+    assert len(labels) == len(set(labels))
+    for label, where, what, impl in rows:
+        assert re.fullmatch(r"(I{1,3}|IV)\.[A-D], \(\d+\)(-\(\d+\))?|App\. [A-D], \([A-D]\d+\)", where), label
+        assert what and impl, label
+
+
+def _targets():
+    for row in _table_rows():
+        yield from re.findall(r"`([a-z_.]+):([A-Za-z_][A-Za-z0-9_.]*)`", row[3])
+
+
+@pytest.mark.parametrize(("module", "name"), sorted(set(_targets())))
+def test_every_function_the_table_names_exists(module, name):
+    obj = importlib.import_module(module)
+    for part in name.split("."):
+        assert hasattr(obj, part), f"{module}:{name}"
+        obj = getattr(obj, part)
+    assert callable(obj), f"{module}:{name}"
+
+
+def test_docs_cover_the_physics_a_user_needs():
+    text = DOCS.read_text(encoding="utf-8")
+    for heading in ("Continuum model", "Granular mapping", "ITT stress and pressure",
+                    "Dimensionless numbers", "Time doubling", "Inclined plane", "Vertical column"):
+        assert f"# {heading}\n" in text, heading
+    assert "Cassar" in text  # the submerged-layer model the code uses
