@@ -166,8 +166,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return BROKEN_PIPE
     except KeyboardInterrupt:
         return fail(INTERRUPTED, "interrupted")
-    except ValueError as exc:
-        return fail(BAD_VALUE, _one_line(exc))
+    except ValueError as exc:  # the library's message for a file it could not read is a ValueError
+        cause = exc.__cause__ or exc.__context__
+        return fail(OS_ERROR if isinstance(cause, OSError) else BAD_VALUE, _one_line(exc))
     except OSError as exc:
         return fail(OS_ERROR, _one_line(exc))
     except Exception as exc:  # noqa: BLE001 - the last line of defence of a command line

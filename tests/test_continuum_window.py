@@ -65,4 +65,4 @@ def test_cli_incline_column_window(tmp_path, capsys):
                  "--workers", "1", "--plot", str(tmp_path / "w.png")]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["from_rest"] == ["arrested", "steady", "accelerating"]
-    assert main(["incline", "--depth", "-1"]) == 2
+    assert main(["incline", "--depth", "-1"]) == 3  # bad value (granular_rheology.exit_codes)

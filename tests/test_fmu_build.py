@@ -136,7 +136,7 @@ def test_cli_builds_and_validates_with_a_parameter_file(tmp_path: Path, capsys) 
 
 
 def test_cli_reports_an_unreadable_parameter_file(tmp_path: Path, capsys) -> None:
-    assert main(["fmu", "build", "--params", str(tmp_path / "missing.json"), "--out", str(tmp_path)]) == 2
+    assert main(["fmu", "build", "--params", str(tmp_path / "missing.json"), "--out", str(tmp_path)]) == 4
     assert "missing.json" in capsys.readouterr().err
 
 

@@ -11,8 +11,8 @@ from constitutive import mct
 from granular_rheology.cli import main
 
 
-def test_state_writes_csv_json_and_plot(tmp_path):
-    out, js, png = tmp_path / "phi.csv", tmp_path / "s.json", tmp_path / "phi.png"
+def test_state_writes_csv_json_and_plot(tmp_path, capsys):
+    out, png = tmp_path / "phi.csv", tmp_path / "phi.png"
     rc = main(
         [
             "mct",
@@ -24,13 +24,12 @@ def test_state_writes_csv_json_and_plot(tmp_path):
             "--out",
             str(out),
             "--json",
-            str(js),
             "--plot",
             str(png),
         ]
     )
     assert rc == 0
-    info = json.loads(js.read_text())
+    info = json.loads(capsys.readouterr().out)  # --json prints on stdout
     sigma, pressure = mct.ITTModel().stress_pressure(0.5, 0.85, 1e-4)
     assert info["sigma"] == pytest.approx(sigma) and info["mu"] == pytest.approx(sigma / pressure)
     rows = list(csv.reader(out.open()))
@@ -64,6 +63,6 @@ def test_flow_curve_csv_matches_library(tmp_path):
     assert [float(r["mu"]) for r in rows] == pytest.approx(list(fc.mu))
 
 
-def test_bad_input_gives_exit_status_2_and_names_it(capsys):
-    assert main(["mct", "state", "--phi", "0.9"]) == 2
+def test_bad_input_gives_exit_status_3_and_names_it(capsys):
+    assert main(["mct", "state", "--phi", "0.9"]) == 3
     assert "phi" in capsys.readouterr().err
