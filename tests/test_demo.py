@@ -88,3 +88,30 @@ def test_readme_opens_with_the_two_commands_and_ci_runs_the_second():
     assert "granular-rheology demo" in main_job and "pip install" in main_job
     assert "pytest" in tests and "pip install" in tests
     assert tests in (ROOT / ".ci" / "run").read_text()
+
+
+def test_a_failed_rerun_leaves_the_previous_report_whole(report, monkeypatch):
+    """Issue 14 item 6: a re-run that fails after writing parameters.json (here: at the FMU build)
+    leaves the previous run's folder exactly as it was, and no temporary folder beside it."""
+    import fmu_build
+
+    folder = report.parent
+    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+
+    def broken_build(*args, **kwargs):
+        raise RuntimeError("FMU build interrupted")
+
+    monkeypatch.setattr(fmu_build, "build_fmu", broken_build)
+    with pytest.raises(RuntimeError, match="interrupted"):
+        run_demo(DemoSettings(out=folder, reduced=True, cache_dir=folder.parent / "cache", quiet=True))
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
+    assert sorted(p.name for p in folder.parent.iterdir()) == ["cache", "report"]
+
+
+def test_bad_settings_fail_before_any_folder_is_made(tmp_path):
+    """Issue 14 item 12: ``eps = 2`` is refused before the output folder exists."""
+    with pytest.raises(ValueError, match="eps"):
+        run_demo(DemoSettings(out=tmp_path / "r", eps=2.0, cache_dir=None))
+    with pytest.raises(ValueError, match="cache_dir"):
+        run_demo(DemoSettings(out=tmp_path / "r", cache_dir=tmp_path / "r" / "cache"))
+    assert list(tmp_path.iterdir()) == []
