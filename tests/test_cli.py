@@ -288,3 +288,11 @@ def test_thirty_thousand_elements_is_a_correct_result(capsys):
     got = _strict_loads(capsys.readouterr().out)["surface_velocity_m_s"]
     want = float(closed_forms.bagnold_profile(GLASS_BEADS, 25.0, 0.01, np.array([0.01]))[0])
     assert got == pytest.approx(want, rel=1e-4)
+
+
+def test_readme_lists_the_exit_codes_of_the_command():
+    import re
+
+    readme = (ROOT / "README.md").read_text()
+    listed = {int(code) for code in re.findall(r"^\| (\d+) \| ", readme, flags=re.M)}
+    assert listed == set(EXIT_CODES)
