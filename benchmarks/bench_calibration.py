@@ -17,7 +17,7 @@ def main() -> None:
     forward_calibration(settings, executor="serial", quiet=True)
     serial = time.perf_counter() - t
     t = time.perf_counter()
-    fc = forward_calibration(settings, executor=None, quiet=True)
+    fc = forward_calibration(settings, executor="process", quiet=True)
     pool = time.perf_counter() - t
     n = len(fc.states) * settings.n_pe
     print(f"forward calibration, {len(fc.states)} phi x {settings.n_pe} Pe = {n} flow-curve points")

@@ -16,7 +16,7 @@ EPS = 0.85  # the paper's restitution coefficient (Figs. 1-5)
 
 @pytest.fixture(scope="module")
 def forward():
-    return forward_calibration(ForwardSettings(eps=EPS), executor=None, quiet=True)
+    return forward_calibration(ForwardSettings(eps=EPS), executor="process", quiet=True)
 
 
 def test_sweep_brackets_the_glass_transition(forward):
@@ -76,7 +76,7 @@ def test_parameter_file_says_how_to_reproduce_it(forward, tmp_path):
 def test_local_dask_cluster_gives_the_same_result_as_the_local_pool():
     distributed = pytest.importorskip("distributed")
     settings = ForwardSettings(eps=EPS, phis=(0.49, 0.55), n_pe=8, decades=7.0)
-    pool = forward_calibration(settings, executor=None, quiet=True)
+    pool = forward_calibration(settings, executor="process", quiet=True)
     with distributed.Client(processes=False, n_workers=2, threads_per_worker=1,
                             dashboard_address=None) as client:
         dask = forward_calibration(settings, executor=client.get_executor(), quiet=True)
@@ -108,7 +108,7 @@ def test_bad_settings_are_rejected():
 
 def test_suspension_calibration_fits_mu_J_Wi_within_five_percent():
     # eqReferee: with a Stokes-damped solvent the short time is viscous and the law is in J
-    fc = forward_calibration(ForwardSettings(eps=EPS, solvent_damping=5.0), executor=None, quiet=True)
+    fc = forward_calibration(ForwardSettings(eps=EPS, solvent_damping=5.0), executor="process", quiet=True)
     assert fc.settings.kind == "J"
     for s in fc.states:
         assert s.law.form == ("mu_J" if s.glass else "mu_J_Wi")
