@@ -109,7 +109,6 @@ def configure_logging(verbose: bool = False, quiet: bool = False) -> None:
         log = logging.getLogger(name)
         log.setLevel(level)
         log.addHandler(_handler)
-        log.propagate = False
     set_progress(False if quiet else None)
 
 

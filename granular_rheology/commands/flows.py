@@ -33,6 +33,11 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", metavar="FILE", help="write a plot to FILE (png, pdf, svg)")
 
 
+def _discretization(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--elements", type=int, default=200, help="number of elements (default 200)")
+    p.add_argument("--order", type=int, default=2, choices=(1, 2), help="element degree (default 2)")
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``incline``, ``column`` and ``window`` subcommands."""
     p = subparsers.add_parser(
@@ -44,8 +49,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _common(p)
     p.add_argument("--slope", type=float, default=25.0, help="slope angle [deg] (default 25)")
     p.add_argument("--depth", type=float, default=0.01, help="layer depth h [m] (default 0.01)")
-    p.add_argument("--elements", type=int, default=200, help="number of elements (default 200)")
-    p.add_argument("--order", type=int, default=2, choices=(1, 2), help="element degree (default 2)")
+    _discretization(p)
     p.add_argument("--transient", type=float, metavar="T",
                    help="run a transient from rest for T units of sqrt(h/g) instead of the steady solve")
     p.add_argument("--dt", type=float, default=0.5, help="time step [sqrt(h/g)] (default 0.5)")
@@ -63,8 +67,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     g.add_argument("--wall-pressure", type=float, help="wall pressure P_w [Pa]")
     g.add_argument("--ratio", type=float, default=0.5,
                    help="driving ratio rho_b*g*W/P_w (default 0.5; ignored with --wall-pressure)")
-    p.add_argument("--elements", type=int, default=200, help="number of elements (default 200)")
-    p.add_argument("--order", type=int, default=2, choices=(1, 2), help="element degree (default 2)")
+    _discretization(p)
     p.set_defaults(func=run_column)
 
     p = subparsers.add_parser(
