@@ -20,6 +20,7 @@ from granular_rheology.exit_codes import (
     BROKEN_PIPE,
     EXIT_CODES,
     INTERRUPTED,
+    INVALID_FMU,
     NOT_CONVERGED,
     OS_ERROR,
     UNEXPECTED,
@@ -296,3 +297,26 @@ def test_readme_lists_the_exit_codes_of_the_command():
     readme = (ROOT / "README.md").read_text()
     listed = {int(code) for code in re.findall(r"^\| (\d+) \| ", readme, flags=re.M)}
     assert listed == set(EXIT_CODES)
+
+
+def test_fmu_build_without_the_builder_is_one_line(monkeypatch, tmp_path, capsys):
+    """Contract 3: ``fmu build`` imports its builder lazily; a missing one is a clear error."""
+    from granular_rheology.commands import fmu
+
+    monkeypatch.setitem(fmu.BUILDERS, ("law", "native"), ("fmu_build.not_installed", "build", (2, 3)))
+    assert main(["fmu", "build", "--backend", "native", "--out", str(tmp_path)]) == BAD_VALUE
+    assert "not available" in _one_line_error(capsys.readouterr().err)
+    assert main(["fmu", "build", "--model", "law", "--fmi-version", "3", "--out", str(tmp_path)]) == BAD_VALUE
+    assert "FMI" in _one_line_error(capsys.readouterr().err)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_fmu_validate_and_info_of_a_broken_file(tmp_path, capsys):
+    bad = tmp_path / "bad.fmu"
+    bad.write_text("not a zip archive")
+    assert main(["fmu", "validate", str(bad)]) == INVALID_FMU
+    assert "not a readable FMU" in capsys.readouterr().err
+    assert main(["fmu", "info", str(bad)]) == BAD_VALUE
+    _one_line_error(capsys.readouterr().err)
+    assert main(["fmu", "info", str(tmp_path / "missing.fmu")]) == OS_ERROR
+    _one_line_error(capsys.readouterr().err)

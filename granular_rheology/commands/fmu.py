@@ -11,7 +11,9 @@ layer      pythonfmu   ``fmu_build.layer.build_layer_fmu``         2
 =========  ==========  ==========================================  ============
 
 and validates the result; a builder missing from this installation is a one-line error.
-``validate`` and ``info`` read any FMU; ``simulate`` runs one in FMPy with constant inputs.
+``validate`` uses the toolkit's own checks of the FMU it recognizes (:data:`VALIDATORS`, by model
+name), FMPy's validation for any other; ``info`` reads any FMU; ``simulate`` runs one in FMPy
+with constant inputs.
 """
 
 from __future__ import annotations
@@ -53,6 +55,30 @@ def builder(model: str, backend: str, fmi_version: int) -> Any:
                          f"installation ({module}.{name} not found)") from None
 
 
+#: modelName -> (module, function) of the validator that knows that FMU's own checks.
+VALIDATORS: dict[str, tuple[str, str]] = {
+    "GranularRheology": ("fmu_build", "validate"),
+    "GranularLayer": ("fmu_build.layer", "validate_layer"),
+}
+
+
+def validate_any(path: Path) -> list[str]:
+    """Problems in the FMU at ``path``: its own validator where the toolkit has one, else FMPy's."""
+    from fmpy import read_model_description
+
+    try:
+        name = read_model_description(str(path), validate=False).modelName
+    except Exception as exc:  # noqa: BLE001 - FMPy raises many kinds for a broken archive
+        return [f"not a readable FMU: {' '.join(str(exc).split())}"]
+    module, function = VALIDATORS.get(name, ("fmpy.validation", "validate_fmu"))
+    try:
+        check = getattr(importlib.import_module(module), function)
+    except (ImportError, AttributeError):
+        module, function = "fmpy.validation", "validate_fmu"
+        check = getattr(importlib.import_module(module), function)
+    return list(check(str(path)))
+
+
 def _report_problems(path: Path, problems: list[str]) -> int:
     for problem in problems:
         print(f"{path}: {problem}", file=sys.stderr)
@@ -61,8 +87,6 @@ def _report_problems(path: Path, problems: list[str]) -> int:
 
 def _build(args: argparse.Namespace) -> int:
     """Build the FMU into ``args.out`` and validate it; 0 when it is valid."""
-    from fmu_build import validate
-
     build = builder(args.model, args.backend, args.fmi_version)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
@@ -73,7 +97,7 @@ def _build(args: argparse.Namespace) -> int:
         path = Path(build(resolve(args.params), out, fmi_version=args.fmi_version))
     else:
         path = Path(build(resolve(args.params), out))
-    status = _report_problems(path, validate(path))
+    status = _report_problems(path, validate_any(path))
     if args.json:
         emit({"fmu": str(path), "model": args.model, "backend": args.backend,
               "fmi_version": args.fmi_version, "valid": status == 0})
@@ -83,10 +107,8 @@ def _build(args: argparse.Namespace) -> int:
 
 
 def _validate(args: argparse.Namespace) -> int:
-    from fmu_build import validate
-
     path = _existing(args.fmu)
-    problems = validate(path)
+    problems = validate_any(path)
     if args.json:
         emit({"fmu": str(path), "problems": problems, "valid": not problems})
         return INVALID_FMU if problems else 0
