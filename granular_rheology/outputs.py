@@ -9,7 +9,8 @@
   or failed run leaves the previous complete folder untouched and no temporary folder behind.
 
 A folder that :func:`output_set` replaces carries a marker file (:data:`MARKER`); a non-empty
-folder without it (the user's own files) is never replaced: that is a ``ValueError``.
+folder without it (the user's own files) is never replaced: that is a ``ValueError``. (A report
+or calibration folder of an earlier version, with only its kinds of files, is replaced too.)
 """
 
 from __future__ import annotations
@@ -58,12 +59,24 @@ def check_output_dir(path: str | Path) -> Path:
             raise NotADirectoryError(f"output path {str(out)!r}: {str(parent)!r} is not a folder")
         if parent.exists():
             break
-    if out.is_dir() and any(out.iterdir()) and not (out / MARKER).is_file():
+    if out.is_dir() and any(out.iterdir()) and not (out / MARKER).is_file() and not _legacy(out):
         raise ValueError(
             f"output folder {str(out)!r} is not empty and was not written by granular-rheology "
             f"(no {MARKER}); choose a new or empty folder"
         )
     return out
+
+
+#: What a folder written by an earlier version (before :data:`MARKER`) holds, and must hold.
+_LEGACY_SUFFIXES = {".png", ".md", ".json", ".fmu", ".csv"}
+_LEGACY_NAMES = {"report.md", "calibrated_parameters.json"}
+
+
+def _legacy(folder: Path) -> bool:
+    """A report or calibration folder of an earlier version: only its kinds of files, no subfolder."""
+    entries = list(folder.iterdir())
+    return (any(p.name in _LEGACY_NAMES for p in entries)
+            and all(p.is_file() and p.suffix in _LEGACY_SUFFIXES for p in entries))
 
 
 @contextlib.contextmanager

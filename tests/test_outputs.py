@@ -96,3 +96,17 @@ def test_a_figure_is_saved_atomically(tmp_path, monkeypatch):
         save(fig, target)
     assert target.read_bytes() == first and _entries(tmp_path) == ["fig.png"]
     assert not pyplot().get_fignums()  # closed even on failure
+
+
+def test_a_report_folder_of_an_earlier_version_is_replaced(tmp_path):
+    old = tmp_path / "granular-rheology-report"
+    old.mkdir()
+    for name in ("report.md", "parameters.json", "fig1.png", "GranularRheology.fmu"):
+        (old / name).write_text("old")
+    _write_run(old, 1)
+    assert (old / "report.md").read_text() == "report of run 1" and not (old / "fig1.png").exists()
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "report.md").write_text("mine")
+    (tmp_path / "other" / "script.py").write_text("mine")
+    with pytest.raises(ValueError, match="not empty"):
+        _write_run(tmp_path / "other", 1)
