@@ -8,11 +8,10 @@ a second run writing the same file) never sees a partly written image.
 
 from __future__ import annotations
 
-import contextlib
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
+
+from constitutive.atomic import atomic_write
 
 DPI = 110  #: resolution of every figure the toolkit writes
 
@@ -36,18 +35,7 @@ def save(fig: Any, path: str | Path) -> Path:
     fmt = out.suffix.lstrip(".").lower() or "png"
     try:
         fig.tight_layout()
-        try:
-            fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
-        except OSError as exc:  # name the file asked for, not the temporary one
-            raise OSError(exc.errno, f"cannot write {str(out)!r}: {exc.strerror}") from None
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                fig.savefig(fh, dpi=DPI, format=fmt)
-            os.replace(tmp, out)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-            raise
+        atomic_write(out, lambda fh: fig.savefig(fh, dpi=DPI, format=fmt), binary=True)
     finally:
         pyplot().close(fig)
     return out

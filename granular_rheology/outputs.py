@@ -25,26 +25,15 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from constitutive.atomic import atomic_write, umask
+
 #: The file that marks a folder as written (and replaceable) by :func:`output_set`.
 MARKER = ".granular-rheology-output"
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` through a temporary file in the same folder."""
-    out = Path(path)
-    try:
-        fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
-    except OSError as exc:  # name the file asked for, not the temporary one
-        raise OSError(exc.errno, f"cannot write {str(out)!r}: {exc.strerror}") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, out)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-    return out
+    """Write ``text`` (UTF-8) to ``path`` atomically (:func:`constitutive.atomic.atomic_write`)."""
+    return atomic_write(path, lambda fh: fh.write(text))
 
 
 def check_output_dir(path: str | Path) -> Path:
@@ -85,6 +74,7 @@ def output_set(path: str | Path, what: str = "") -> Iterator[Path]:
     out = check_output_dir(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.new-"))
+    os.chmod(tmp, 0o777 & ~umask())  # an ordinary folder, not mkdtemp's private one
     try:
         yield tmp
         files = sorted(p.relative_to(tmp).as_posix() for p in tmp.rglob("*") if p.is_file())

@@ -110,3 +110,12 @@ def test_a_report_folder_of_an_earlier_version_is_replaced(tmp_path):
     (tmp_path / "other" / "script.py").write_text("mine")
     with pytest.raises(ValueError, match="not empty"):
         _write_run(tmp_path / "other", 1)
+
+
+def test_written_files_and_folders_have_ordinary_permissions(tmp_path):
+    from constitutive.atomic import umask
+
+    atomic_write_text(tmp_path / "a.txt", "x")
+    _write_run(tmp_path / "set", 1)
+    assert (tmp_path / "a.txt").stat().st_mode & 0o777 == 0o666 & ~umask()
+    assert (tmp_path / "set").stat().st_mode & 0o777 == 0o777 & ~umask()
