@@ -90,6 +90,22 @@ def test_readme_opens_with_the_two_commands_and_ci_runs_the_second():
     assert tests in (ROOT / ".ci" / "run").read_text()
 
 
+def test_an_interrupted_rerun_leaves_the_previous_report_whole(report, monkeypatch):
+    """Issue 14 item 6: Ctrl-C during a re-run's calibration leaves the previous folder as it was."""
+    folder = report.parent
+    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("granular_rheology.demo.inverse_calibration", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_demo(DemoSettings(out=folder, reduced=True, cache_dir=folder.parent / "cache", quiet=True))
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
+    assert sorted(p.name for p in folder.parent.iterdir()) == ["cache", "report"]
+
+
+@pytest.mark.slow
 def test_a_failed_rerun_leaves_the_previous_report_whole(report, monkeypatch):
     """Issue 14 item 6: a re-run that fails after writing parameters.json (here: at the FMU build)
     leaves the previous run's folder exactly as it was, and no temporary folder beside it."""
