@@ -1,7 +1,7 @@
 """ITT shear stress and pressure of the schematic model, flow curves and the power balance.
 
 All stresses are reduced by ``n T`` and rates by the collision frequency ``omega_c``
-(``Pe = gdot/omega_c``). Schematic form of eqRheo/eqF (docs/equations.md, section 'ITT formulas'):
+(``Pe = gdot/omega_c``). Schematic form of eqRheo/eqF (docs/equations.md, 'ITT stress and pressure'):
 
     sigma/(nT) = (1+eps)/2 * v_sigma * Pe * int_0^inf Phi^2(t) w(Pe t) dt
     P/(nT)     = P0/(nT) + (1+eps)/2 * v_P * Pe * int_0^inf (Pe t) Phi^2(t) w(Pe t) dt
@@ -43,7 +43,7 @@ DECAY_LEVEL = 1e-4
 
 
 def enskog_pressure(phi: float, eps: float, chi: str = "pade45") -> float:
-    """``P0/(nT) = 1 + 2 (1 + eps) phi chi(phi)`` (granular Enskog pressure; eqRheo)."""
+    """``P0/(nT) = 1 + 2 (1 + eps) phi chi(phi)`` (granular Enskog pressure; eqRheo; docs/equations.md)."""
     p = float(chk.packing_fraction("phi", phi))
     e = float(chk.restitution("eps", eps))
     return 1.0 + 2.0 * (1.0 + e) * p * float(contact_value(p, chi))
@@ -204,19 +204,15 @@ def flow_curve(
 
     ``model`` keywords are the fields of :class:`ITTModel` (``v_sigma, v_P, gamma_c, advection,
     chi, scale, v2, solvent_damping, structure_factor, omega2_scale, n_block, t_max,
-    cache_dir``). ``executor`` as for :func:`constitutive.sweep.sweep_map`: ``None`` or
-    ``"serial"`` run the solves in this process, ``"process"`` on a local process pool, an
-    ``Executor`` as given.
+    cache_dir``). ``executor`` maps the solves (:func:`constitutive.sweep.resolve_executor`:
+    ``None``/``"serial"`` in this process, the default; ``"process"`` a local pool; or an Executor).
     """
     m = _model(model)
     pe = np.atleast_1d(chk.positive("Pe", Pe)).astype(float)
     chk.packing_fraction("phi", phi)
     chk.restitution("eps", eps)
     tasks = [(m, float(phi), float(eps), float(p)) for p in pe]
-    results = sweep_map(
-        _stress_pressure_task, tasks, executor="serial" if executor is None else executor,
-        label="flow curve", quiet=True,
-    )
+    results = sweep_map(_stress_pressure_task, tasks, executor, label="flow curve", quiet=True)
     sigma = np.array([r[0] for r in results])
     pressure = np.array([r[1] for r in results])
     mu = sigma / pressure
