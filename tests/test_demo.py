@@ -95,7 +95,10 @@ def test_readme_opens_with_the_two_commands_and_ci_runs_the_second():
 def test_an_interrupted_rerun_leaves_the_previous_report_whole(report, monkeypatch):
     """Issue 14 item 6: Ctrl-C during a re-run's calibration leaves the previous folder as it was."""
     folder = report.parent
-    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+    def snapshot():
+        return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+    before = snapshot()
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
@@ -103,7 +106,7 @@ def test_an_interrupted_rerun_leaves_the_previous_report_whole(report, monkeypat
     monkeypatch.setattr("granular_rheology.demo.inverse_calibration", interrupted)
     with pytest.raises(KeyboardInterrupt):
         run_demo(DemoSettings(out=folder, reduced=True, cache_dir=folder.parent / "cache", quiet=True))
-    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
+    assert snapshot() == before
     assert sorted(p.name for p in folder.parent.iterdir()) == ["cache", "report"]
 
 
@@ -114,7 +117,10 @@ def test_a_failed_rerun_leaves_the_previous_report_whole(report, monkeypatch):
     import fmu_build
 
     folder = report.parent
-    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+    def snapshot():
+        return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+    before = snapshot()
 
     def broken_build(*args, **kwargs):
         raise RuntimeError("FMU build interrupted")
@@ -122,7 +128,7 @@ def test_a_failed_rerun_leaves_the_previous_report_whole(report, monkeypatch):
     monkeypatch.setattr(fmu_build, "build_fmu", broken_build)
     with pytest.raises(RuntimeError, match="interrupted"):
         run_demo(DemoSettings(out=folder, reduced=True, cache_dir=folder.parent / "cache", quiet=True))
-    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
+    assert snapshot() == before
     assert sorted(p.name for p in folder.parent.iterdir()) == ["cache", "report"]
 
 

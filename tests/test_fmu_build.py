@@ -222,11 +222,12 @@ def test_module_name_is_unique_per_parameter_set_and_reproducible() -> None:
 
 
 def test_the_build_leaves_sys_path_and_sys_modules_clean(tmp_path: Path) -> None:
-    path_before = list(sys.path)
+    path_before, modules_before = list(sys.path), set(sys.modules)
     build_fmu(None, tmp_path)
     assert sys.path == path_before
-    assert not [m for m in sys.modules if m.startswith(slave_module_name(GLASS_BEADS))]
-    assert not [m for m in sys.modules if m.startswith(law_package_name(GLASS_BEADS))]
+    new = set(sys.modules) - modules_before  # (an FMU run in this process earlier may have loaded its own)
+    assert not [m for m in new if m.startswith(slave_module_name(GLASS_BEADS))]
+    assert not [m for m in new if m.startswith(law_package_name(GLASS_BEADS))]
 
 
 def test_cli_builds_and_validates_with_a_parameter_file(tmp_path: Path, capsys) -> None:

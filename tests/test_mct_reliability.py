@@ -67,21 +67,18 @@ def test_largest_resolved_peclet_number_gives_finite_stresses():
 
 
 def test_cli_refuses_a_huge_peclet_number_with_a_one_line_message(tmp_path, capsys):
-    js = tmp_path / "s.json"
-    rc = main(["mct", "state", "--phi", "0.5", "--pe", "1e300", "--out", str(tmp_path / "p.csv"),
-               "--json", str(js)])
-    err = capsys.readouterr().err
-    assert rc != 0 and "Pe=1e+300" in err and len(err.strip().splitlines()) == 1
-    assert not js.exists() or "NaN" not in js.read_text()
+    rc = main(["mct", "state", "--phi", "0.5", "--pe", "1e300", "--out", str(tmp_path / "p.csv"), "--json"])
+    captured = capsys.readouterr()
+    assert rc != 0 and "Pe=1e+300" in captured.err and len(captured.err.strip().splitlines()) == 1
+    assert "NaN" not in captured.out
 
 
-def test_cli_integral_phi_does_not_depend_on_t_max(tmp_path):
+def test_cli_integral_phi_does_not_depend_on_t_max(tmp_path, capsys):
     out = []
     for t_max in ("1e12", "1e20"):
-        js = tmp_path / f"{t_max}.json"
         assert main(["mct", "state", "--phi", "0.5", "--t-max", t_max, "--out", str(tmp_path / "p.csv"),
-                     "--json", str(js)]) == 0
-        out.append(json.loads(js.read_text())["integral_phi"])
+                     "--json"]) == 0
+        out.append(json.loads(capsys.readouterr().out)["integral_phi"])
     assert out[0] == pytest.approx(out[1], rel=1e-12)
     assert out[0] == pytest.approx(1.0 / 7.3965e-3, rel=1e-4)
 

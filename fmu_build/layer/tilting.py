@@ -312,13 +312,21 @@ def run_case(case: Case, folder: str | Path, step_size: float = 0.01, fmpy: bool
     """Write the system of ``case`` into ``folder``, run it in libcosim (and FMPy), compare the two."""
     system = write_system(folder, case, step_size, fmus)
     stop = case.schedule.stop_time if stop_time is None else stop_time
-    runs = [run_libcosim(system, stop, step_size)]
-    diff = 0.0
-    if fmpy:
+    runs = [run_libcosim(system, stop, step_size)] if libcosim_available() else []
+    if fmpy or not runs:  # FMPy is a core dependency: it runs the system when libcosim is absent
         runs.append(run_fmpy(system, case, stop, step_size))
+    diff = 0.0
+    if len(runs) == 2:
         a, b = (r.outputs["surface_velocity"] for r in runs)
         diff = float(np.max(np.abs(a - b)))
     return CaseResult(case, tuple(runs), diff, _transitions(runs[0]))
+
+
+def libcosim_available() -> bool:
+    """Whether libcosimpy (an optional importer: ``pip install libcosimpy``) can be imported."""
+    import importlib.util
+
+    return importlib.util.find_spec("libcosimpy") is not None
 
 
 def plot_tilting_plane(results: tuple[CaseResult, ...], params: LawParameters, path: str | Path) -> Path:
@@ -346,7 +354,7 @@ def plot_tilting_plane(results: tuple[CaseResult, ...], params: LawParameters, p
         top.text(params.delta_S_deg, top.get_ylim()[1], r" $\delta_S$", va="top", fontsize=9)
         top.text(params.delta_D_deg, top.get_ylim()[1], r" $\delta_D$", va="top", fontsize=9)
         top.set_ylabel("surface velocity [m/s]")
-        top.set_title(f"{result.case.name} (libcosim)", fontsize=10)
+        top.set_title(f"{result.case.name} ({run.master})", fontsize=10)
         top.legend(fontsize=7, loc="lower right")
         bottom.plot(run.slope[rising], run.flow_state[rising] + 0.06, "o", color="C0", ms=2)
         bottom.plot(run.slope[~rising], run.flow_state[~rising] - 0.06, "o", color="C3", ms=2)
@@ -392,10 +400,13 @@ def add_to_report(params: LawParameters, out: Path, rep: Any, reduced: bool = Fa
                   log: Any = print) -> None:
     """The main job's section on the co-simulated layer (``rep``: granular_rheology.report.Report).
 
-    ``reduced``: the Gamma = 0 case only, a four times quicker tilt, libcosim only (for tests).
+    ``reduced``: the Gamma = 0 case only, a four times quicker tilt, one master (for tests).
+    The master is libcosim when libcosimpy is installed (it is a test extra), FMPy otherwise.
     """
-    log("co-simulating the tilting plane: GranularLayer.fmu and SlopeSchedule.fmu in libcosim"
-        + ("" if reduced else " and FMPy"))
+    master = "libcosim" if libcosim_available() else "FMPy"
+    both = not reduced and master == "libcosim"
+    log(f"co-simulating the tilting plane: GranularLayer.fmu and SlopeSchedule.fmu in {master}"
+        + (" and FMPy" if both else ""))
     figure, numbers = tilting_plane_report(out, params, fmpy=not reduced, time_scale=0.25 if reduced else 1.0,
                                            cases=1 if reduced else 2)
     lines = []
@@ -404,15 +415,15 @@ def add_to_report(params: LawParameters, out: Path, rep: Any, reduced: bool = Fa
                           for t in case["transitions"]) or "no change"
         lines.append(f"- {name}: {steps}; final state {case['final_flow_state']}.")
         rep.number(f"tilting plane, {name}: peak surface velocity", case["max_surface_velocity_m_s"], "m/s",
-                   "measured", "GranularLayer.fmu in libcosim")
-        if not reduced:
+                   "measured", f"GranularLayer.fmu in {master}")
+        if both:
             rep.number(f"tilting plane, {name}: libcosim vs FMPy, max difference",
                        case["libcosim_vs_fmpy_max_difference_m_s"], "m/s", "measured",
                        "same FMU, two masters")
     rep.section(
         "The layer in a co-simulation",
         f"`GranularLayer.fmu` (the continuum transient inside `fmi2DoStep`) driven by `SlopeSchedule.fmu` "
-        f"in libcosim ({numbers['step_size_s'] * 1e3:g} ms steps; the OSP system structure of "
+        f"in {master} ({numbers['step_size_s'] * 1e3:g} ms steps; the system of "
         f"`examples/tilting_plane`). delta_S = {numbers['delta_S_deg']:.2f} deg, delta_D = "
         f"{numbers['delta_D_deg']:.2f} deg. Flow states, decided by the layer itself:\n\n" + "\n".join(lines),
         [(figure.name, "surface velocity and flow state against slope on the tilting plane")],
