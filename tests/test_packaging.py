@@ -39,9 +39,9 @@ def _imported_roots(pkg):
 
 
 def test_every_third_party_import_is_a_declared_dependency():
+    extras = [d for extra, deps in PROJECT["optional-dependencies"].items() if extra != "test" for d in deps]
     declared = {d.split(">")[0].split("=")[0].split("[")[0].strip().lower().replace("-", "_")
-                for d in PROJECT["dependencies"] + [d for extra, deps in PROJECT["optional-dependencies"].items()
-                                                    if extra != "test" for d in deps]}
+                for d in PROJECT["dependencies"] + extras}
     import_names = {"skfem": "scikit_fem"}
     used = set().union(*(_imported_roots(p) for p in PACKAGES))
     third_party = {m for m in used if m not in sys.stdlib_module_names and m not in PACKAGES}
