@@ -1,0 +1,29 @@
+"""The native FMU of the law: the law in C99, FMI 2.0 and FMI 3.0 glue, binaries for Linux,
+Windows and macOS (cross-compiled with the ``ziglang`` package, or the host's with the system
+compiler), no Python in the host.
+
+``build_native_fmu(params, out_dir, fmi_version=2, cross=None)`` builds it
+(:mod:`fmu_build.native.build`); the variables are generated from the table of the pythonfmu
+slave, :data:`fmu_build.slave.VARIABLES` (:mod:`fmu_build.native.codegen`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from constitutive.params import LawParameters
+
+
+def build_native_fmu(
+    params: str | Path | LawParameters | None,
+    out_dir: str | Path,
+    fmi_version: int = 2,
+    cross: bool | None = None,
+) -> Path:
+    """Build the native FMU in ``out_dir`` and return its path (see :mod:`fmu_build.native.build`)."""
+    from fmu_build.native.build import build_native_fmu as _build
+
+    return _build(params, out_dir, fmi_version, cross)
+
+
+__all__ = ["build_native_fmu"]

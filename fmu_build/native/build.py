@@ -1,0 +1,144 @@
+"""Build the native FMU of the law: C sources + generated configuration -> binaries -> one zip.
+
+:func:`build_native_fmu` writes ``GranularRheologyNative-fmi2.fmu`` (FMI 2.0) or
+``GranularRheologyNative-fmi3.fmu`` (FMI 3.0), each with a co-simulation and a model-exchange
+interface, the binaries of every platform it can compile for and the C sources (with the FMI
+headers FMPy ships) in ``sources/``. The zip is reproducible: sorted entries, fixed timestamps,
+a token derived from the content.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import zipfile
+from pathlib import Path
+
+from constitutive.params import LawParameters, resolve
+from fmu_build.native import codegen
+from fmu_build.native.compile import (
+    CROSS_TARGETS,
+    MACOS_ARM,
+    MACOS_X86,
+    Target,
+    compile_library,
+    host_target,
+    universal_macho,
+    zig_available,
+)
+
+#: The C sources shipped with the package (folder ``c`` beside this module).
+C_DIR = Path(__file__).with_name("c")
+FMI_HEADERS = {
+    2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
+    3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
+}
+_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
+
+
+def fmu_file_name(fmi_version: int) -> str:
+    """File name of the native FMU of ``fmi_version``."""
+    return f"{codegen.MODEL_IDENTIFIER}-fmi{fmi_version}.fmu"
+
+
+def fmi_header_dir() -> Path:
+    """The FMI headers of the installed FMPy (``fmpy/c-code``)."""
+    import fmpy
+
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+def source_files(fmi_version: int) -> dict[str, bytes]:
+    """The fixed files of ``sources/`` (C core, glue, FMI headers) by name, without config.h."""
+    names = (*codegen.CORE_SOURCES, codegen.GLUE[fmi_version], "model.h", "instance.h")
+    files = {name: (C_DIR / name).read_bytes() for name in names}
+    headers = fmi_header_dir()
+    files.update({name: (headers / name).read_bytes() for name in FMI_HEADERS[fmi_version]})
+    return files
+
+
+def _targets(cross: bool | None) -> tuple[Target, ...] | None:
+    """The zig targets to build (None: the host, with the system compiler)."""
+    if cross is None:
+        cross = zig_available()
+    if not cross:
+        return None
+    if not zig_available():
+        raise ValueError("cross=True needs the ziglang package (pip install 'granular-rheology[native]')")
+    return CROSS_TARGETS
+
+
+def _binaries(sources: Path, fmi_version: int, cross: bool | None, work: Path) -> dict[str, bytes]:
+    """Compile for each platform: FMU path -> binary."""
+    c_files = [sources / name for name in (*codegen.CORE_SOURCES, codegen.GLUE[fmi_version])]
+    name = codegen.MODEL_IDENTIFIER
+    targets = _targets(cross)
+    out: dict[str, bytes] = {}
+    built: dict[Target, Path] = {}
+    for target in targets or (host_target(),):
+        lib = work / target.fmi3_folder / (name + target.suffix)
+        built[target] = compile_library(c_files, sources, lib, target if targets else None, work / "zig-cache")
+    for target, lib in built.items():
+        if fmi_version == 3:
+            out[f"binaries/{target.fmi3_folder}/{lib.name}"] = lib.read_bytes()
+        elif target not in (MACOS_X86, MACOS_ARM):
+            out[f"binaries/{target.fmi2_folder}/{lib.name}"] = lib.read_bytes()
+    macs = [built[t] for t in (MACOS_X86, MACOS_ARM) if t in built]
+    if fmi_version == 2 and macs:  # FMI 2.0 has one darwin64 folder: a universal binary
+        fat = universal_macho(macs, work / "universal.dylib") if len(macs) > 1 else macs[0]
+        out[f"binaries/darwin64/{name}.dylib"] = fat.read_bytes()
+    return out
+
+
+def _write_zip(path: Path, entries: dict[str, bytes]) -> None:
+    """Write ``entries`` reproducibly (sorted, fixed times and modes), atomically."""
+    fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+            for name in sorted(entries, key=lambda n: (n != "modelDescription.xml", n)):
+                info = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
+                info.external_attr = 0o644 << 16
+                info.compress_type = zipfile.ZIP_DEFLATED
+                zf.writestr(info, entries[name])
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def build_native_fmu(
+    params: str | Path | LawParameters | None,
+    out_dir: str | Path,
+    fmi_version: int = 2,
+    cross: bool | None = None,
+) -> Path:
+    """Build the native FMU of the law (eqmu3 / eqReferee) in ``out_dir``; return its path.
+
+    ``params``: a preset name, a parameter file, a :class:`LawParameters` or None (glass beads),
+    the start values of the FMU's parameters. ``fmi_version``: 2 or 3. ``cross``: True builds
+    Linux (glibc 2.17), Windows and macOS (x86_64, arm64) binaries with the ``ziglang`` package,
+    False the host's with the system C compiler, None (default) the first when ziglang is installed.
+    """
+    if fmi_version not in codegen.GLUE:
+        raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
+    law = resolve(params)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = source_files(fmi_version)
+    text = codegen.generate(law, fmi_version, files)
+    files["config.h"] = text.config_h.encode()
+    entries = {f"sources/{name}": data for name, data in files.items()}
+    if text.build_description is not None:
+        entries["sources/buildDescription.xml"] = text.build_description.encode()
+    entries["modelDescription.xml"] = text.model_description.encode()
+    with tempfile.TemporaryDirectory(prefix="gr_native_") as tmp:
+        work = Path(tmp)
+        sources = work / "sources"
+        sources.mkdir()
+        for name, data in files.items():
+            (sources / name).write_bytes(data)
+        entries.update(_binaries(sources, fmi_version, cross, work))
+    path = out / fmu_file_name(fmi_version)
+    _write_zip(path, entries)
+    return path

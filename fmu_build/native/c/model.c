@@ -1,0 +1,108 @@
+/* The law once, in C99 + math.h: see model.h. Equation labels are the paper's (Coquand, Kranz &
+ * Sperl, "Granular rheology: a tale of three time scales"); docs/equations.md lists them. */
+#include "model.h"
+
+#include <math.h>
+#include <stdio.h>
+
+/* Same roundings as the Python law: no fused multiply-add. */
+#if defined(__clang__) || !defined(__GNUC__) /* GCC: -ffp-contract=off, implied by -std=c99 */
+#pragma STDC FP_CONTRACT OFF
+#endif
+
+#define GR_SEPARATION 10.0 /* time scales "~" within this factor (constitutive.regimes) */
+
+double gr_mu_point(double x, double Wi, double mu1, double mu2, double x0, double M) {
+    double relax, coupling;
+    if (M == 0.0 || Wi == INFINITY) relax = 1.0;
+    else if (Wi == 0.0) relax = 0.0;
+    else relax = 1.0 / (1.0 + M / Wi);
+    if (x == 0.0) coupling = 0.0;
+    else if (x == INFINITY) coupling = 1.0;
+    else coupling = 1.0 / (1.0 + x0 / x);
+    return mu1 * relax + (mu2 - mu1) * coupling;
+}
+
+int gr_regime(double g, double P, double d, double rho, double eta, double Gamma) {
+    const double sep = GR_SEPARATION;
+    double tg = g == 0.0 ? INFINITY : 1.0 / g;
+    double tf = P == 0.0 ? INFINITY : d * sqrt(rho / P);
+    double te = P == 0.0 ? (eta == 0.0 ? 0.0 : INFINITY) : eta / P;
+    double tG = Gamma == 0.0 ? INFINITY : 1.0 / Gamma;
+    int suspension = eta > d * sqrt(rho * P);
+    double ts = suspension ? te : tf;
+    int cell;
+    if (isinf(tg)) return 0;
+    if (tG < tg) cell = tG <= sep * ts ? 0 : 1;  /* Newtonian, strongly coupled */
+    else if (tg > sep * ts) cell = 2;            /* quasi-static */
+    else if (tg * sep >= ts) cell = 3;           /* dense liquid */
+    else cell = 4;                               /* dilute liquid (dilute viscous) */
+    return cell + (suspension ? 6 : 1);
+}
+
+static double capped(double v) {
+    return isinf(v) ? copysign(GR_INFINITY_CAP, v) : v;
+}
+
+/* lim_{gdot -> 0} mu P/gdot (constitutive.model.zero_rate_viscosity). */
+static double zero_rate_viscosity(const GrParams *p, double P, double eta) {
+    double ts, structural, x0 = p->law == GR_LAW_DRY ? p->I0 : p->J0;
+    if (!(P > 0.0)) return 0.0;
+    if (p->mu1 > 0.0 && (p->Gamma == 0.0 || p->M == 0.0)) return INFINITY; /* yield stress */
+    if (p->law == GR_LAW_DRY) ts = p->grain_diameter * sqrt(p->grain_density / P);
+    else ts = eta == 0.0 ? 0.0 : eta / P;
+    structural = p->mu1 > 0.0 ? p->mu1 / (p->M * p->Gamma) : 0.0;
+    return P * (structural + (p->mu2 - p->mu1) * ts / x0);
+}
+
+#define BAD(...) do { snprintf(msg, size, __VA_ARGS__); return 1; } while (0)
+
+int gr_check_params(const GrParams *p, const char *law_text, char *msg, size_t size) {
+    const char *names[8] = {"mu1", "mu2", "I0", "J0", "M", "Gamma", "grain_diameter", "grain_density"};
+    const double values[8] = {p->mu1, p->mu2, p->I0, p->J0, p->M, p->Gamma, p->grain_diameter,
+                              p->grain_density};
+    const int sign[8] = {0, -1, 1, 1, 0, 0, 1, 1}; /* 0: >= 0, 1: > 0, -1: any finite */
+    int k;
+    if (p->law != GR_LAW_DRY && p->law != GR_LAW_SUSPENSION)
+        BAD("invalid parameter: law must be one of ('dry', 'suspension'), got '%s'", law_text);
+    for (k = 0; k < 8; k++)
+        if (!isfinite(values[k])) BAD("invalid parameter: %s must be finite, got %.17g", names[k], values[k]);
+    for (k = 0; k < 8; k++) {
+        if (sign[k] == 0 && values[k] < 0.0)
+            BAD("invalid parameter: %s must be >= 0, got %.17g", names[k], values[k]);
+        if (sign[k] == 1 && values[k] <= 0.0)
+            BAD("invalid parameter: %s must be > 0, got %.17g", names[k], values[k]);
+    }
+    if (p->mu2 < p->mu1) BAD("invalid parameter: mu2 must be >= mu1, got mu1=%.17g, mu2=%.17g", p->mu1, p->mu2);
+    if (p->fluid_density >= p->grain_density)
+        BAD("invalid parameter: fluid_density must be below grain_density, got %.17g >= %.17g "
+            "(the grains would not settle)", p->fluid_density, p->grain_density);
+    return 0;
+}
+
+int gr_evaluate(const GrParams *p, double g, double P, double eta, GrOutputs *out, char *msg, size_t size) {
+    double a = fabs(g), I, J, Wi, mu, tau, visc;
+    if (!isfinite(g)) BAD("input shear_rate must be finite, got %.17g 1/s", g);
+    if (!(P >= 0.0) || isinf(P)) BAD("input pressure must be finite and >= 0, got %.17g", P);
+    if (!(eta >= 0.0) || isinf(eta)) BAD("input fluid_viscosity must be finite and >= 0, got %.17g", eta);
+    /* the numbers (constitutive.numbers) and eqmu3 / eqReferee */
+    if (a == 0.0) I = 0.0;
+    else I = P == 0.0 ? INFINITY : a * p->grain_diameter * sqrt(p->grain_density / P);
+    J = eta * a == 0.0 ? 0.0 : (P == 0.0 ? INFINITY : eta * a / P);
+    Wi = p->Gamma == 0.0 ? INFINITY : a / p->Gamma;
+    if (p->law == GR_LAW_DRY) mu = gr_mu_point(I, Wi, p->mu1, p->mu2, p->I0, p->M);
+    else mu = gr_mu_point(J, Wi, p->mu1, p->mu2, p->J0, p->M);
+    tau = mu * P;
+    visc = a > 0.0 ? tau / a : zero_rate_viscosity(p, P, eta);
+    if (isnan(mu) || isnan(tau) || isnan(visc))
+        BAD("the law gives NaN at shear_rate=%.17g 1/s, pressure=%.17g Pa, fluid_viscosity=%.17g Pa.s",
+            g, P, eta);
+    out->mu = capped(mu);
+    out->shear_stress = capped(g < 0.0 ? -tau : tau);
+    out->effective_viscosity = capped(visc);
+    out->inertial_number = capped(I);
+    out->viscous_number = capped(J);
+    out->weissenberg_number = capped(Wi);
+    out->regime = gr_regime(a, P, p->grain_diameter, p->grain_density, eta, p->Gamma);
+    return 0;
+}

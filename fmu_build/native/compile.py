@@ -1,0 +1,121 @@
+"""Compilers of the native FMU: the ``ziglang`` package (cross-compiles Linux, Windows, macOS) or
+the system C compiler (the host platform only).
+
+Every binary is one shared library with the FMI functions as its only exported symbols
+(``-fvisibility=hidden``; the FMI headers mark the functions for export), built from the C99
+sources with ``-ffp-contract=off`` so that the law rounds as the Python law does. The macOS
+binaries of FMI 2.0 (one ``darwin64`` folder) are joined into one universal (x86_64 + arm64) file.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import platform
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+#: Compiler flags shared by every target.
+CFLAGS = ("-std=c99", "-O2", "-fvisibility=hidden", "-ffp-contract=off", "-Wall", "-Wextra", "-shared")
+
+
+@dataclass(frozen=True)
+class Target:
+    """One platform binary: its FMI 2.0 and FMI 3.0 folders, zig target triple, file suffix."""
+
+    fmi2_folder: str
+    fmi3_folder: str
+    zig_target: str
+    suffix: str
+
+
+LINUX = Target("linux64", "x86_64-linux", "x86_64-linux-gnu.2.17", ".so")  # loads on glibc >= 2.17
+WINDOWS = Target("win64", "x86_64-windows", "x86_64-windows-gnu", ".dll")  # system DLLs only
+MACOS_X86 = Target("darwin64", "x86_64-darwin", "x86_64-macos", ".dylib")
+MACOS_ARM = Target("darwin64", "aarch64-darwin", "aarch64-macos", ".dylib")
+#: Every target a cross build makes.
+CROSS_TARGETS = (LINUX, WINDOWS, MACOS_X86, MACOS_ARM)
+
+
+def zig_available() -> bool:
+    """True when the ``ziglang`` package (zig's C compiler) is installed."""
+    return importlib.util.find_spec("ziglang") is not None
+
+
+def host_target() -> Target:
+    """The target of this machine (for the system compiler)."""
+    system, machine = platform.system(), platform.machine().lower()
+    arm = machine in ("arm64", "aarch64")
+    if system == "Linux" and machine in ("x86_64", "amd64"):
+        return LINUX
+    if system == "Linux" and arm:
+        return Target("", "aarch64-linux", "aarch64-linux-gnu.2.17", ".so")
+    if system == "Darwin":
+        return MACOS_ARM if arm else MACOS_X86
+    if system == "Windows":
+        return WINDOWS
+    raise ValueError(f"no FMU platform folder known for {system} {machine}")
+
+
+def system_compiler() -> str:
+    """The system C compiler: ``$CC``, else the first of cc, gcc, clang on the PATH."""
+    for name in filter(None, (os.environ.get("CC"), "cc", "gcc", "clang")):
+        path = shutil.which(name)
+        if path:
+            return path
+    raise ValueError("no C compiler found (set CC, or install the ziglang package: pip install ziglang)")
+
+
+def _run(command: Sequence[str], env: dict[str, str] | None = None) -> None:
+    done = subprocess.run(list(command), capture_output=True, text=True, env=env, check=False)
+    if done.returncode != 0:
+        raise RuntimeError(f"compilation failed ({' '.join(command)}):\n{done.stderr.strip()}")
+
+
+def compile_library(sources: Sequence[Path], include: Path, output: Path, target: Target | None,
+                    zig_cache: Path | None = None) -> Path:
+    """Compile ``sources`` into the shared library ``output``: with zig for ``target``, or with
+    the system compiler for the host when ``target`` is None. Returns ``output``."""
+    windows = (target or host_target()) is WINDOWS
+    flags = [*CFLAGS, f"-I{include}", *([] if windows else ["-fPIC"])]
+    with tempfile.TemporaryDirectory(prefix="gr_cc_") as tmp:
+        built = Path(tmp) / output.name  # zig leaves .lib/.pdb files beside a .dll
+        if target is None:
+            command = [system_compiler(), *flags, *map(str, sources), "-o", str(built)]
+            env = None
+        else:
+            command = [sys.executable, "-m", "ziglang", "cc", "-target", target.zig_target, *flags,
+                       *map(str, sources), "-o", str(built)]
+            env = dict(os.environ)
+            if zig_cache is not None:
+                env["ZIG_GLOBAL_CACHE_DIR"] = env["ZIG_LOCAL_CACHE_DIR"] = str(zig_cache)
+        if not windows:
+            command.append("-lm")
+        _run(command, env)
+        output.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(built, output)
+    return output
+
+
+def universal_macho(parts: Sequence[Path], output: Path) -> Path:
+    """Join thin 64-bit Mach-O files into one universal ("fat") file, as ``lipo -create`` does."""
+    blobs = [p.read_bytes() for p in parts]
+    header = struct.pack(">II", 0xCAFEBABE, len(blobs))
+    align = 14  # 16 KiB, the arm64 page size
+    offset = -(-(8 + 20 * len(blobs)) // (1 << align)) * (1 << align)
+    table, body = b"", b""
+    for blob in blobs:
+        magic, cputype, cpusubtype = struct.unpack("<III", blob[:12])
+        if magic != 0xFEEDFACF:
+            raise ValueError("not a 64-bit little-endian Mach-O file")
+        table += struct.pack(">IIIII", cputype, cpusubtype & 0x00FFFFFF, offset + len(body), len(blob), align)
+        body += blob + b"\0" * (-len(blob) % (1 << align))
+    data = header + table
+    output.write_bytes(data + b"\0" * (offset - len(data)) + body)
+    return output
