@@ -9,7 +9,9 @@ a token derived from the content.
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 import zipfile
 from pathlib import Path
@@ -34,6 +36,17 @@ FMI_HEADERS = {
     3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
 }
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
+_ZIG_CACHE: list[Path] = []
+
+
+def zig_cache_dir() -> Path:
+    """zig's cache for this process: a temporary folder shared by the builds of one process (the
+    C runtimes of Windows and old glibc are compiled once) and removed at exit; nothing is kept
+    on disk between runs."""
+    if not _ZIG_CACHE:
+        _ZIG_CACHE.append(Path(tempfile.mkdtemp(prefix="gr_zig_cache_")))
+        atexit.register(shutil.rmtree, _ZIG_CACHE[0], True)
+    return _ZIG_CACHE[0]
 
 
 def fmu_file_name(fmi_version: int) -> str:
@@ -77,7 +90,7 @@ def _binaries(sources: Path, fmi_version: int, cross: bool | None, work: Path) -
     built: dict[Target, Path] = {}
     for target in targets or (host_target(),):
         lib = work / target.fmi3_folder / (name + target.suffix)
-        built[target] = compile_library(c_files, sources, lib, target if targets else None, work / "zig-cache")
+        built[target] = compile_library(c_files, sources, lib, target if targets else None, zig_cache_dir())
     for target, lib in built.items():
         if fmi_version == 3:
             out[f"binaries/{target.fmi3_folder}/{lib.name}"] = lib.read_bytes()

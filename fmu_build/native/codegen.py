@@ -73,7 +73,8 @@ def _check_table() -> None:
     if missing:
         raise ValueError(f"the variable table lacks variables the C core needs: {missing}")
     kinds = {v.name: v.kind for v in slave.VARIABLES}
-    if kinds["law"] != "String" or kinds["regime"] != "Integer" or sum(k != "Real" for k in kinds.values()) != 2:
+    others = sum(k != "Real" for k in kinds.values())
+    if kinds["law"] != "String" or kinds["regime"] != "Integer" or others != 2:
         raise ValueError("the C core expects one String (law), one Integer (regime), the rest Real")
 
 

@@ -1,0 +1,368 @@
+"""The native FMU (fmu_build.native): FMPy validation and simulation (FMI 2.0 and 3.0, co-simulation
+and model exchange) against the Python law, a C host without Python (10^5 steps, bad inputs,
+1000 instantiate/free cycles), FMU states, reproducibility, libcosim with two connected instances."""
+
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from constitutive import model
+from constitutive.params import GLASS_BEADS, LawParameters
+from fmu_build.native import build_native_fmu
+from fmu_build.native.build import fmu_file_name
+from fmu_build.native.codegen import MODEL_IDENTIFIER
+from fmu_build.slave import INFINITY_CAP, OUTPUTS, VARIABLES
+from tests.native_support import compile_program, extract
+
+VR = {v.name: i for i, v in enumerate(VARIABLES)}
+REAL_OUTPUTS = [n for n in OUTPUTS if n != "regime"]
+#: A law with everything switched on: Gamma > 0, M > 0 (no yield stress), a suspension-capable fluid.
+CREEPING = GLASS_BEADS.replace(Gamma=5.0, M=0.3, fluid_viscosity=1e-3)
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[int, Path]:
+    """The FMI 2.0 and 3.0 FMUs of CREEPING, host binary only (the cross build is its own test)."""
+    out = tmp_path_factory.mktemp("native")
+    return {v: build_native_fmu(CREEPING, out, fmi_version=v, cross=False) for v in (2, 3)}
+
+
+def expected(params: LawParameters, g: float, P: float, eta: float) -> dict[str, float]:
+    """What the pythonfmu FMU outputs (fmu_build.slave): the law at |g|, the stress with g's sign."""
+    state, cell = model.evaluate_point_with_regime(params, abs(g), P, eta)
+    out = {n: float(getattr(state, n)) for n in REAL_OUTPUTS}
+    if g < 0.0:
+        out["shear_stress"] = -out["shear_stress"]
+    out = {n: math.copysign(INFINITY_CAP, v) if math.isinf(v) else v for n, v in out.items()}
+    out["regime"] = int(cell)
+    return out
+
+
+def assert_close(got: dict[str, float], want: dict[str, float], rel: float = 1e-14) -> None:
+    for name in REAL_OUTPUTS:
+        assert got[name] == pytest.approx(want[name], rel=rel, abs=0.0), name
+    assert int(got["regime"]) == want["regime"]
+
+
+# -- FMPy ---------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmpy_validates_the_fmu(fmus: dict[int, Path], version: int) -> None:
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(fmus[version])) == []
+    md = read_model_description(str(fmus[version]))
+    assert md.coSimulation is not None and md.modelExchange is not None
+    assert md.coSimulation.modelIdentifier == MODEL_IDENTIFIER
+    assert md.numberOfContinuousStates == 0
+    by_name = {v.name: v for v in md.modelVariables}
+    for vr, var in enumerate(VARIABLES):  # same table as the pythonfmu FMU
+        got = by_name[var.name]
+        assert (got.valueReference, got.causality, got.variability) == (vr, var.causality, var.variability)
+        assert got.description == var.description
+        if var.kind == "Real":
+            assert got.unit == var.unit
+    assert float(by_name["Gamma"].start) == CREEPING.Gamma
+    assert by_name["law"].start == "dry"
+
+
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("kind", ["CoSimulation", "ModelExchange"])
+def test_fmpy_simulation_matches_the_python_law(fmus: dict[int, Path], version: int, kind: str) -> None:
+    from fmpy import simulate_fmu
+
+    # inputs held piecewise constant (a sample-and-hold table), so CS and ME see the same values
+    times = np.linspace(0.0, 1.0, 11)
+    g = np.array([0.0, 1e-9, -2.0, 30.0, 1e6, -1e-3, 5.0, 0.5, -50.0, 2e3, 1.0])
+    P = np.array([1e3, 2e4, 0.0, 1e-200, 5e2, 1e5, 3e3, 0.0, 1e3, 7.0, 1.0])
+    rows = []
+    for k, t in enumerate(times):  # a step in the table: two rows at the same time
+        if k:
+            rows.append((t, g[k - 1], P[k - 1], 1e-3))
+        rows.append((t, g[k], P[k], 1e-3))
+    table = np.array(rows, dtype=[("time", float), ("shear_rate", float), ("pressure", float),
+                                  ("fluid_viscosity", float)])
+    result = simulate_fmu(str(fmus[version]), fmi_type=kind, start_time=0.0, stop_time=1.0,
+                          step_size=0.05, output_interval=0.05, input=table, output=[*OUTPUTS])
+    checked = 0
+    for row in result:  # midway between the table's steps: CS and ME both see input row k
+        t = float(row["time"])
+        k = int(t / 0.1)
+        if abs(t - 0.1 * k - 0.05) > 1e-9:
+            continue
+        assert_close({n: float(row[n]) for n in OUTPUTS}, expected(CREEPING, g[k], P[k], 1e-3))
+        checked += 1
+    assert checked >= 10
+
+
+def _instance(fmu: Path, version: int, kind: str, unzipdir: Path):  # noqa: ANN202 - FMPy classes
+    from fmpy import read_model_description
+    from fmpy.fmi2 import FMU2Model, FMU2Slave
+    from fmpy.fmi3 import FMU3Model, FMU3Slave
+
+    md = read_model_description(str(fmu))
+    cls = {(2, "cs"): FMU2Slave, (2, "me"): FMU2Model, (3, "cs"): FMU3Slave, (3, "me"): FMU3Model}
+    token = md.guid if version == 2 else md.instantiationToken
+    return cls[(version, kind)](guid=token, unzipDirectory=str(unzipdir), modelIdentifier=MODEL_IDENTIFIER,
+                                instanceName="law")
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmu_state_round_trip_and_reset(fmus: dict[int, Path], tmp_path: Path, version: int) -> None:
+    fmu = _instance(fmus[version], version, "cs", extract(fmus[version], tmp_path))
+    set_real = fmu.setReal if version == 2 else fmu.setFloat64
+    get_real = fmu.getReal if version == 2 else fmu.getFloat64
+    fmu.instantiate()
+    if version == 2:
+        fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    set_real([VR["shear_rate"], VR["pressure"]], [3.0, 2e3])
+    fmu.doStep(0.0, 0.1)
+    saved = fmu.getFMUState() if version == 3 else fmu.getFMUstate()
+    blob = fmu.serializeFMUState(saved) if version == 3 else fmu.serializeFMUstate(saved)
+    at_saved = get_real([VR["mu"], VR["shear_stress"]])
+    set_real([VR["shear_rate"]], [-40.0])
+    fmu.doStep(0.1, 0.1)
+    assert get_real([VR["shear_stress"]])[0] < 0.0
+    restored = fmu.deserializeFMUState(blob) if version == 3 else fmu.deSerializeFMUstate(blob)
+    if version == 3:
+        fmu.setFMUState(restored)
+    else:
+        fmu.setFMUstate(restored)
+    assert get_real([VR["mu"], VR["shear_stress"]]) == at_saved
+    assert get_real([VR["shear_rate"]]) == [3.0]
+    fmu.reset()  # back to the start values
+    if version == 2:
+        fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    assert get_real([VR["shear_rate"], VR["pressure"]]) == [1.0, 1000.0]
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+def test_build_is_reproducible(fmus: dict[int, Path], tmp_path: Path) -> None:
+    again = build_native_fmu(CREEPING, tmp_path, fmi_version=2, cross=False)
+    assert again.name == fmu_file_name(2)
+    assert again.read_bytes() == fmus[2].read_bytes()
+    other = build_native_fmu(GLASS_BEADS, tmp_path, fmi_version=2, cross=False)
+    guid = re.compile(rb'guid="([^"]+)"')
+    with zipfile.ZipFile(fmus[2]) as a, zipfile.ZipFile(other) as b:
+        ga = guid.search(a.read("modelDescription.xml"))
+        gb = guid.search(b.read("modelDescription.xml"))
+        assert ga and gb and ga.group(1) != gb.group(1)  # the token follows the parameters
+        names = set(a.namelist())
+    assert {"sources/model.c", "sources/instance.c", "sources/fmi2.c", "sources/config.h",
+            "sources/fmi2Functions.h"} <= names
+    with zipfile.ZipFile(fmus[3]) as c:
+        assert "sources/buildDescription.xml" in c.namelist()
+        assert b"fmi3.c" in c.read("sources/buildDescription.xml")
+
+
+def test_bad_fmi_version_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="fmi_version"):
+        build_native_fmu(None, tmp_path, fmi_version=1)
+
+
+# -- a C host: no Python in the process ------------------------------------------------------------
+
+C_HOST = r"""
+#define _POSIX_C_SOURCE 200809L
+#include <dlfcn.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "fmi2Functions.h"
+#include "config.h"
+
+static char last_log[2048];
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...) {
+    va_list ap;
+    (void)env; (void)name; (void)status; (void)category;
+    va_start(ap, message);
+    vsnprintf(last_log, sizeof last_log, message, ap);
+    va_end(ap);
+    fprintf(stderr, "[log] %s\n", last_log);
+}
+
+#define LOAD(f) f##TYPE *f = (f##TYPE *)dlsym(lib, #f); if (f == NULL) { printf("no %s\n", #f); return 2; }
+#define CHECK(cond, what) if (!(cond)) { printf("FAILED: %s (log: %s)\n", what, last_log); return 1; }
+#define NPT 64
+
+static long rss_pages(void) {
+    long size = 0, resident = 0;
+    FILE *f = fopen("/proc/self/statm", "r");
+    if (f == NULL) return -1;
+    if (fscanf(f, "%ld %ld", &size, &resident) != 2) resident = -1;
+    fclose(f);
+    return resident;
+}
+
+int main(int argc, char **argv) {
+    const fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    const fmi2ValueReference in[3] = {VR_shear_rate, VR_pressure, VR_fluid_viscosity};
+    const fmi2ValueReference out[6] = {VR_mu, VR_shear_stress, VR_effective_viscosity, VR_inertial_number,
+                                       VR_viscous_number, VR_weissenberg_number};
+    const fmi2ValueReference regime_vr = VR_regime, mu1_vr = VR_mu1;
+    double inputs[NPT][3], want[NPT][7], got[6], value;
+    int n = 0, k, regime;
+    long step, before = 0;
+    fmi2Component c;
+    FILE *data;
+    void *lib;
+    if (argc != 4) return 2;
+    lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (lib == NULL) { printf("dlopen: %s\n", dlerror()); return 2; }
+    LOAD(fmi2Instantiate) LOAD(fmi2FreeInstance) LOAD(fmi2SetupExperiment) LOAD(fmi2EnterInitializationMode)
+    LOAD(fmi2ExitInitializationMode) LOAD(fmi2SetReal) LOAD(fmi2GetReal) LOAD(fmi2GetInteger)
+    LOAD(fmi2DoStep) LOAD(fmi2Terminate)
+    if (strcmp(argv[3], "steps") == 0) {
+        data = fopen(argv[2], "r");
+        if (data == NULL) return 2;
+        while (n < NPT && fscanf(data, "%lf %lf %lf %lf %lf %lf %lf %lf %lf %lf", &inputs[n][0],
+                                 &inputs[n][1], &inputs[n][2], &want[n][0], &want[n][1], &want[n][2],
+                                 &want[n][3], &want[n][4], &want[n][5], &want[n][6]) == 10) n++;
+        fclose(data);
+        CHECK(n > 0, "read the expected values");
+        c = fmi2Instantiate("law", fmi2CoSimulation, GR_INSTANTIATION_TOKEN, "", &cb, fmi2False, fmi2False);
+        CHECK(c != NULL, "instantiate");
+        CHECK(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) == fmi2OK, "setup");
+        CHECK(fmi2EnterInitializationMode(c) == fmi2OK, "enter initialization");
+        CHECK(fmi2ExitInitializationMode(c) == fmi2OK, "exit initialization");
+        for (step = 0; step < 100000; step++) {
+            k = (int)(step % n);
+            CHECK(fmi2SetReal(c, in, 3, inputs[k]) == fmi2OK, "set inputs");
+            CHECK(fmi2DoStep(c, step * 1e-3, 1e-3, fmi2True) == fmi2OK, "step");
+            CHECK(fmi2GetReal(c, out, 6, got) == fmi2OK, "get outputs");
+            CHECK(fmi2GetInteger(c, &regime_vr, 1, &regime) == fmi2OK, "get regime");
+            for (int j = 0; j < 6; j++)
+                if (!(fabs(got[j] - want[k][j]) <= 1e-14 * fabs(want[k][j]))) {
+                    printf("FAILED: point %d output %d: %.17g, expected %.17g\n", k, j, got[j], want[k][j]);
+                    return 1;
+                }
+            CHECK(regime == (int)want[k][6], "regime");
+        }
+        CHECK(fmi2Terminate(c) == fmi2OK, "terminate");
+        fmi2FreeInstance(c);
+        printf("steps ok %ld\n", step);
+    } else if (strcmp(argv[3], "bad") == 0) {
+        c = fmi2Instantiate("law", fmi2CoSimulation, "{not-this-fmu}", "", &cb, fmi2False, fmi2False);
+        CHECK(c == NULL && strstr(last_log, "GUID"), "a wrong GUID is refused");
+        c = fmi2Instantiate("law", fmi2CoSimulation, GR_INSTANTIATION_TOKEN, "", &cb, fmi2False, fmi2False);
+        CHECK(fmi2DoStep(c, 0.0, 0.1, fmi2True) == fmi2Error && strstr(last_log, "fmi2DoStep"),
+              "doStep before initialization is an error");
+        fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0);
+        fmi2EnterInitializationMode(c);
+        fmi2ExitInitializationMode(c);
+        value = -250.0;
+        CHECK(fmi2SetReal(c, &in[1], 1, &value) == fmi2OK, "set a negative pressure");
+        CHECK(fmi2DoStep(c, 0.0, 0.1, fmi2True) == fmi2Discard, "a negative pressure discards the step");
+        CHECK(strstr(last_log, "pressure") && strstr(last_log, "-250"), "the log names pressure and -250");
+        value = NAN;
+        fmi2SetReal(c, &in[1], 1, &value);
+        CHECK(fmi2DoStep(c, 0.0, 0.1, fmi2True) == fmi2Discard && strstr(last_log, "pressure")
+              && strstr(last_log, "nan"), "NaN pressure");
+        value = INFINITY;
+        fmi2SetReal(c, &in[0], 1, &value);
+        value = 10.0;
+        fmi2SetReal(c, &in[1], 1, &value);
+        CHECK(fmi2DoStep(c, 0.0, 0.1, fmi2True) == fmi2Discard && strstr(last_log, "shear_rate")
+              && strstr(last_log, "inf"), "infinite shear rate");
+        value = 0.7;
+        CHECK(fmi2SetReal(c, &mu1_vr, 1, &value) == fmi2Error && strstr(last_log, "mu1")
+              && strstr(last_log, "fixed"), "a fixed parameter after initialization");
+        value = 2.0;
+        fmi2SetReal(c, &in[0], 1, &value);
+        CHECK(fmi2DoStep(c, 0.0, 0.1, fmi2True) == fmi2OK, "good inputs again: the step is done");
+        CHECK(fmi2GetReal(c, out, 1, got) == fmi2OK && got[0] > 0.0, "and the outputs are current");
+        CHECK(fmi2SetReal(c, out, 1, &value) == fmi2Error && strstr(last_log, "mu (output)"),
+              "an output cannot be set");
+        fmi2FreeInstance(c);
+        c = fmi2Instantiate("me", fmi2ModelExchange, GR_INSTANTIATION_TOKEN, "", &cb, fmi2False, fmi2False);
+        fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0);
+        fmi2EnterInitializationMode(c);
+        fmi2ExitInitializationMode(c);
+        value = -1.0;
+        fmi2SetReal(c, &in[2], 1, &value);
+        CHECK(fmi2GetReal(c, out, 6, got) == fmi2Error && strstr(last_log, "fluid_viscosity"),
+              "model exchange: a bad input is an error");
+        fmi2FreeInstance(c);
+        printf("bad ok\n");
+    } else {
+        for (k = 0; k < 1100; k++) {
+            if (k == 50 || k == 100) before = rss_pages(); /* the first read pages in stdio */
+            c = fmi2Instantiate("law", fmi2CoSimulation, GR_INSTANTIATION_TOKEN, "", &cb, fmi2False,
+                                fmi2False);
+            CHECK(c != NULL, "instantiate");
+            fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0);
+            fmi2EnterInitializationMode(c);
+            fmi2ExitInitializationMode(c);
+            CHECK(fmi2DoStep(c, 0.0, 0.1, fmi2True) == fmi2OK, "step");
+            fmi2Terminate(c);
+            fmi2FreeInstance(c);
+        }
+        printf("rss %ld %ld\n", before, rss_pages());
+    }
+    dlclose(lib);
+    return 0;
+}
+"""
+
+
+@pytest.fixture(scope="module")
+def c_host(fmus: dict[int, Path], tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """The C host program and the FMI 2.0 FMU's binary it loads."""
+    root = extract(fmus[2], tmp_path_factory.mktemp("fmi2"))
+    exe = compile_program(C_HOST, root / "host", sources=root / "sources", libs=("-ldl", "-lm"))
+    binaries = sorted((root / "binaries").glob(f"*/{MODEL_IDENTIFIER}.*"))
+    assert binaries, "no binary for this platform"
+    return exe, binaries[0]
+
+
+def _run_host(host: tuple[Path, Path], data: Path, mode: str) -> str:
+    exe, lib = host
+    done = subprocess.run([str(exe), str(lib), str(data), mode], capture_output=True, text=True, timeout=120,
+                          check=False)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return done.stdout
+
+
+def test_c_host_steps_1e5_times_and_matches_the_python_law(c_host: tuple[Path, Path], tmp_path: Path) -> None:
+    rng = np.random.default_rng(7)
+    lines = []
+    for k in range(64):
+        g = float(10.0 ** rng.uniform(-8.0, 5.0)) * (-1.0 if k % 3 == 0 else 1.0) if k % 9 else 0.0
+        P = float(10.0 ** rng.uniform(-3.0, 6.0)) if k % 13 else 0.0
+        eta = float(10.0 ** rng.uniform(-4.0, 1.0))
+        want = expected(CREEPING, g, P, eta)
+        lines.append(" ".join(repr(x) for x in (g, P, eta, *(want[n] for n in REAL_OUTPUTS), want["regime"])))
+    data = tmp_path / "points.txt"
+    data.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    out = _run_host(c_host, data, "steps")
+    assert "steps ok 100000" in out
+
+
+def test_c_host_survives_bad_inputs_and_misuse(c_host: tuple[Path, Path], tmp_path: Path) -> None:
+    assert "bad ok" in _run_host(c_host, tmp_path, "bad")
+
+
+def test_1000_instantiate_free_cycles_do_not_grow_memory(c_host: tuple[Path, Path], tmp_path: Path) -> None:
+    if not Path("/proc/self/statm").exists():
+        pytest.skip("no /proc/self/statm to read the resident memory from")
+    before, after = map(int, _run_host(c_host, tmp_path, "cycles").split()[1:3])
+    assert before > 0
+    # a leaked instance (~0.5 kB) per cycle would be > 100 pages (of 4 kB)
+    assert after - before <= 8, (before, after)
