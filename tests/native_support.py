@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import re
 import shutil
+import struct
 import subprocess
 import zipfile
 from pathlib import Path
@@ -40,3 +42,106 @@ def compile_program(source: str, out: Path, *, sources: Path | None = None, extr
     done = subprocess.run([*command, "-o", str(out), *libs], capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stderr
     return out
+
+
+# -- exported symbols of ELF, PE and Mach-O files (the minimal headers, read here: no new dependency) --
+
+
+def _cstr(data: bytes, offset: int) -> str:
+    return data[offset:data.index(b"\0", offset)].decode("ascii", "replace")
+
+
+def elf_exports(data: bytes) -> set[str]:
+    """Defined global symbols of a 64-bit little-endian ELF shared object (its .dynsym)."""
+    assert data[:4] == b"\x7fELF" and data[4] == 2 and data[5] == 1, "not a 64-bit little-endian ELF file"
+    shoff, = struct.unpack_from("<Q", data, 0x28)
+    shentsize, shnum = struct.unpack_from("<HH", data, 0x3A)
+    sections = [struct.unpack_from("<IIQQQQIIQQ", data, shoff + k * shentsize) for k in range(shnum)]
+    names = set()
+    for _name, kind, _flags, _addr, offset, size, link, _info, _align, entsize in sections:
+        if kind != 11:  # SHT_DYNSYM
+            continue
+        strtab = sections[link][4]
+        for k in range(size // entsize):
+            st_name, st_info, _other, st_shndx = struct.unpack_from("<IBBH", data, offset + k * entsize)
+            if st_shndx != 0 and st_info >> 4 in (1, 2):  # defined, GLOBAL or WEAK
+                names.add(_cstr(data, strtab + st_name))
+    return names
+
+
+def elf_glibc_versions(data: bytes) -> set[tuple[int, ...]]:
+    """The GLIBC_x.y symbol versions an ELF file refers to."""
+    return {tuple(map(int, m.group(1).split(b"."))) for m in re.finditer(rb"GLIBC_([0-9.]+[0-9])\0", data)}
+
+
+def _pe_sections(data: bytes) -> tuple[int, list[tuple[int, int, int]]]:
+    pe, = struct.unpack_from("<I", data, 0x3C)
+    assert data[pe:pe + 4] == b"PE\0\0", "not a PE file"
+    nsections, = struct.unpack_from("<H", data, pe + 6)
+    optsize, = struct.unpack_from("<H", data, pe + 20)
+    opt = pe + 24
+    assert struct.unpack_from("<H", data, opt)[0] == 0x20B, "not a PE32+ (64-bit) file"
+    table = opt + optsize
+    sections = []
+    for k in range(nsections):
+        vsize, vaddr, _rawsize, rawptr = struct.unpack_from("<IIII", data, table + 40 * k + 8)
+        sections.append((vaddr, vsize, rawptr))
+    return opt, sections
+
+
+def _rva(sections: list[tuple[int, int, int]], rva: int) -> int:
+    for vaddr, vsize, rawptr in sections:
+        if vaddr <= rva < vaddr + max(vsize, 1):
+            return rva - vaddr + rawptr
+    raise ValueError(f"RVA {rva:#x} is in no section")
+
+
+def pe_exports(data: bytes) -> set[str]:
+    """Names in the export table of a 64-bit PE (Windows DLL) file."""
+    opt, sections = _pe_sections(data)
+    export_rva, _size = struct.unpack_from("<II", data, opt + 112)
+    directory = _rva(sections, export_rva)
+    nnames, = struct.unpack_from("<I", data, directory + 24)
+    names_rva, = struct.unpack_from("<I", data, directory + 32)
+    table = _rva(sections, names_rva)
+    rvas = struct.unpack_from(f"<{nnames}I", data, table)
+    return {_cstr(data, _rva(sections, rva)) for rva in rvas}
+
+
+def pe_imported_dlls(data: bytes) -> set[str]:
+    """The DLLs a 64-bit PE file imports from."""
+    opt, sections = _pe_sections(data)
+    import_rva, _size = struct.unpack_from("<II", data, opt + 120)
+    dlls, entry = set(), _rva(sections, import_rva)
+    while True:
+        name_rva, = struct.unpack_from("<I", data, entry + 12)
+        if name_rva == 0:
+            return dlls
+        dlls.add(_cstr(data, _rva(sections, name_rva)))
+        entry += 20
+
+
+def macho_exports(data: bytes) -> dict[str, set[str]]:
+    """Externally defined symbols (without the leading underscore) of each architecture of a 64-bit
+    Mach-O file, thin or universal: {"x86_64" or "arm64": names}."""
+    if data[:4] == b"\xca\xfe\xba\xbe":  # universal: big-endian table of the thin files
+        count, = struct.unpack_from(">I", data, 4)
+        out: dict[str, set[str]] = {}
+        for k in range(count):
+            _cpu, _sub, offset, size, _align = struct.unpack_from(">IIIII", data, 8 + 20 * k)
+            out.update(macho_exports(data[offset:offset + size]))
+        return out
+    magic, cputype, _sub, _filetype, ncmds = struct.unpack_from("<IIIII", data, 0)
+    assert magic == 0xFEEDFACF, "not a 64-bit Mach-O file"
+    arch = {0x01000007: "x86_64", 0x0100000C: "arm64"}[cputype]
+    names, cmd_at = set(), 32
+    for _ in range(ncmds):
+        cmd, cmdsize = struct.unpack_from("<II", data, cmd_at)
+        if cmd == 0x2:  # LC_SYMTAB
+            symoff, nsyms, stroff, _strsize = struct.unpack_from("<IIII", data, cmd_at + 8)
+            for k in range(nsyms):
+                strx, ntype, _sect, _desc, _value = struct.unpack_from("<IBBHQ", data, symoff + 16 * k)
+                if ntype & 0x01 and ntype & 0x0E == 0x0E:  # N_EXT and N_SECT: defined, external
+                    names.add(_cstr(data, stroff + strx).removeprefix("_"))
+        cmd_at += cmdsize
+    return {arch: names}

@@ -16,7 +16,7 @@ import pytest
 from constitutive import model
 from constitutive.params import GLASS_BEADS, LawParameters
 from fmu_build.native import build_native_fmu
-from fmu_build.native.build import fmu_file_name
+from fmu_build.native.build import fmi_header_dir, fmu_file_name
 from fmu_build.native.codegen import MODEL_IDENTIFIER
 from fmu_build.slave import INFINITY_CAP, OUTPUTS, VARIABLES
 from tests.native_support import compile_program, extract
@@ -366,3 +366,110 @@ def test_1000_instantiate_free_cycles_do_not_grow_memory(c_host: tuple[Path, Pat
     assert before > 0
     # a leaked instance (~0.5 kB) per cycle would be > 100 pages (of 4 kB)
     assert after - before <= 8, (before, after)
+
+
+# -- libcosim ---------------------------------------------------------------------------------------
+
+
+def test_libcosim_runs_two_connected_instances(fmus: dict[int, Path]) -> None:
+    """The shear stress of the first instance is the pressure of the second (libcosim, FMI 2.0 CS)."""
+    execution_mod = pytest.importorskip("libcosimpy.CosimExecution")
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.ERROR)
+    execution = execution_mod.CosimExecution.from_step_size(step_size=10_000_000)  # 10 ms
+    up = execution.add_local_slave(CosimLocalSlave(fmu_path=str(fmus[2]), instance_name="upstream"))
+    down = execution.add_local_slave(CosimLocalSlave(fmu_path=str(fmus[2]), instance_name="downstream"))
+    override = CosimManipulator.create_override()
+    observer = CosimObserver.create_last_value()
+    execution.add_manipulator(override)
+    execution.add_observer(observer)
+    execution.connect_real_variables(up, VR["shear_stress"], down, VR["pressure"])
+    override.slave_real_values(up, [VR["shear_rate"], VR["pressure"]], [20.0, 2500.0])
+    override.slave_real_values(down, [VR["shear_rate"]], [-5.0])
+    for _ in range(4):
+        assert execution.step(1)
+    stress = expected(CREEPING, 20.0, 2500.0, CREEPING.fluid_viscosity)["shear_stress"]
+    got = dict(zip(REAL_OUTPUTS, observer.last_real_values(down, [VR[n] for n in REAL_OUTPUTS]), strict=True))
+    got["regime"] = observer.last_integer_values(down, [VR["regime"]])[0]
+    assert observer.last_real_values(down, [VR["pressure"]])[0] == pytest.approx(stress, rel=1e-14)
+    assert_close(got, expected(CREEPING, -5.0, stress, CREEPING.fluid_viscosity))
+    override.slave_real_values(down, [VR["shear_rate"]], [math.nan])
+    assert not execution.step(1)  # fmi2Discard: libcosim stops, the process lives on
+
+
+# -- cross-built binaries and the shipped sources ----------------------------------------------------
+
+FMI2_FOLDERS = {"linux64": ".so", "win64": ".dll", "darwin64": ".dylib"}
+FMI3_FOLDERS = {"x86_64-linux": ".so", "x86_64-windows": ".dll", "x86_64-darwin": ".dylib",
+                "aarch64-darwin": ".dylib"}
+#: DLLs every Windows 10+ has (the universal C runtime's API sets and the kernel).
+WINDOWS_SYSTEM_DLL = re.compile(r"(kernel32|msvcrt|ucrtbase|api-ms-win-[a-z0-9-]+)\.dll", re.IGNORECASE)
+
+
+def _exports(name: str, data: bytes) -> dict[str, set[str]]:
+    from tests.native_support import elf_exports, macho_exports, pe_exports
+
+    if name.endswith(".so"):
+        return {"elf": elf_exports(data)}
+    if name.endswith(".dll"):
+        return {"pe": pe_exports(data)}
+    return macho_exports(data)
+
+
+@pytest.mark.slow
+def test_cross_built_binaries_export_the_fmi_functions(tmp_path: Path) -> None:
+    """zig builds Linux (glibc <= 2.17), Windows (system DLLs only) and macOS (x86_64 + arm64)
+    binaries; each exports every FMI function of its version (read from the export tables)."""
+    pytest.importorskip("ziglang", reason="the cross build needs the ziglang package")
+    from fmpy.validation import validate_fmu
+
+    from tests.native_support import elf_glibc_versions, pe_imported_dlls
+
+    for version, folders in ((2, FMI2_FOLDERS), (3, FMI3_FOLDERS)):
+        header = (fmi_header_dir() / f"fmi{version}Functions.h").read_text(encoding="utf-8")
+        wanted = set(re.findall(rf"^\s*FMI{version}_Export\s+fmi{version}\w+TYPE\s+(fmi{version}\w+);",
+                                header, re.MULTILINE))
+        assert len(wanted) > 40
+        fmu = build_native_fmu(CREEPING, tmp_path, fmi_version=version, cross=True)
+        with zipfile.ZipFile(fmu) as zf:
+            for folder, suffix in folders.items():
+                name = f"binaries/{folder}/{MODEL_IDENTIFIER}{suffix}"
+                data = zf.read(name)
+                exports = _exports(name, data)
+                if folder == "darwin64":
+                    assert set(exports) == {"x86_64", "arm64"}  # one universal file
+                for arch, names in exports.items():
+                    assert wanted <= names, (name, arch, sorted(wanted - names))
+                    assert not {n for n in names if n.startswith("gr_")}, "the core's functions are hidden"
+                if suffix == ".so":
+                    assert max(elf_glibc_versions(data)) <= (2, 17)
+                if suffix == ".dll":
+                    dlls = pe_imported_dlls(data)
+                    assert dlls and all(WINDOWS_SYSTEM_DLL.fullmatch(d) for d in dlls), dlls
+        assert validate_fmu(str(fmu)) == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("version", [2, 3])
+def test_an_importer_compiles_the_shipped_sources(
+    fmus: dict[int, Path], tmp_path: Path, version: int
+) -> None:
+    """FMPy's build_platform_binary (cmake) compiles sources/ (FMI 2.0 SourceFiles, FMI 3.0
+    buildDescription.xml) into a binary that simulates like the shipped one."""
+    import shutil
+
+    from fmpy import simulate_fmu
+    from fmpy.build import build_platform_binary
+
+    if shutil.which("cmake") is None:
+        pytest.skip("cmake is not installed")
+    root = extract(fmus[version], tmp_path / "fmu")
+    shutil.rmtree(root / "binaries")
+    (tmp_path / "build").mkdir()
+    build_platform_binary(root, build_dir=tmp_path / "build")
+    result = simulate_fmu(str(root), stop_time=0.1, output=["mu"])
+    assert float(result["mu"][-1]) == pytest.approx(expected(CREEPING, 1.0, 1000.0, 1e-3)["mu"], rel=1e-14)
