@@ -68,10 +68,13 @@ static int refresh(GrInstance *x) {
     p.mu1 = r[VR_mu1]; p.mu2 = r[VR_mu2]; p.I0 = r[VR_I0]; p.J0 = r[VR_J0]; p.M = r[VR_M];
     p.Gamma = r[VR_Gamma]; p.grain_diameter = r[VR_grain_diameter];
     p.grain_density = r[VR_grain_density]; p.fluid_density = GR_FLUID_DENSITY;
-    x->d.real[VR_delta_S] = atan(r[VR_mu1]) * degrees;
-    x->d.real[VR_delta_D] = atan(r[VR_mu2]) * degrees;
     x->d.stale = 0;
-    if (gr_check_params(&p, x->d.law, msg, sizeof msg)
+    if (!x->d.params_checked) {
+        x->d.real[VR_delta_S] = atan(r[VR_mu1]) * degrees;
+        x->d.real[VR_delta_D] = atan(r[VR_mu2]) * degrees;
+        x->d.params_checked = !gr_check_params(&p, x->d.law, msg, sizeof msg);
+    }
+    if (!x->d.params_checked
         || gr_evaluate(&p, r[VR_shear_rate], r[VR_pressure], r[VR_fluid_viscosity], &out, msg, sizeof msg)) {
         x->d.valid = 0;
         gr_log(x, GR_ERROR, "logStatusError", "%s; the outputs keep their last valid values", msg);
@@ -118,20 +121,19 @@ static const GrVariable *variable(GrInstance *x, unsigned vr, int kind, const ch
     return NULL;
 }
 
-/* 1 if `var` may be set now; otherwise 0 and a message (`value` names the refused value). */
-static int settable(GrInstance *x, const GrVariable *var, const char *value) {
+/* 1 if `var` may be set now; 0 if it never can (logged); -1 if it is a fixed parameter and the
+ * instance is past initialization (the caller logs it with the refused value). */
+static int settable(GrInstance *x, const GrVariable *var) {
     if (var->causality == GR_INPUT) return 1;
     if (var->causality != GR_PARAMETER) {
         gr_log(x, GR_ERROR, "logStatusError", "variable %s (%s) cannot be set", var->name,
                var->causality == GR_OUTPUT ? "output" : "calculatedParameter");
         return 0;
     }
-    if (x->d.mode & (GR_INSTANTIATED | GR_INITIALIZATION)) return 1;
-    gr_log(x, GR_ERROR, "logStatusError",
-           "parameter %s is fixed: it can be set only before %sExitInitializationMode; the value %s is "
-           "ignored", var->name, x->prefix, value);
-    return 0;
+    return x->d.mode & (GR_INSTANTIATED | GR_INITIALIZATION) ? 1 : -1;
 }
+
+#define FIXED_MESSAGE "parameter %s is fixed: it can be set only before %sExitInitializationMode; the value "
 
 #define SET_MODES (GR_INSTANTIATED | GR_INITIALIZATION | GR_STEP | GR_EVENT | GR_CONTINUOUS)
 #define GET_MODES (GR_INITIALIZATION | GR_STEP | GR_EVENT | GR_CONTINUOUS | GR_TERMINATED)
@@ -139,14 +141,16 @@ static int settable(GrInstance *x, const GrVariable *var, const char *value) {
 int gr_set_real(GrInstance *x, const unsigned vr[], size_t n, const double v[]) {
     int status = GR_OK;
     size_t k;
-    char text[32];
     if (!gr_allowed(x, "SetReal", SET_MODES)) return GR_ERROR;
     for (k = 0; k < n; k++) {
         const GrVariable *var = variable(x, vr[k], GR_REAL, "Real");
-        snprintf(text, sizeof text, "%.17g", v[k]);
-        if (var == NULL || !settable(x, var, text)) { status = GR_ERROR; continue; }
+        int ok = var == NULL ? 0 : settable(x, var);
+        if (ok < 0)
+            gr_log(x, GR_ERROR, "logStatusError", FIXED_MESSAGE "%.17g is ignored", var->name, x->prefix, v[k]);
+        if (ok <= 0) { status = GR_ERROR; continue; }
         x->d.real[vr[k]] = v[k];
         x->d.stale = 1;
+        if (var->causality == GR_PARAMETER) x->d.params_checked = 0;
     }
     return status;
 }
@@ -167,12 +171,11 @@ int gr_get_real(GrInstance *x, const unsigned vr[], size_t n, double v[]) {
 int gr_set_integer(GrInstance *x, const unsigned vr[], size_t n, const int v[]) {
     int status = GR_OK;
     size_t k;
-    char text[16];
+    (void)v;
     if (!gr_allowed(x, "SetInteger", SET_MODES)) return GR_ERROR;
     for (k = 0; k < n; k++) {
         const GrVariable *var = variable(x, vr[k], GR_INTEGER, "Integer");
-        snprintf(text, sizeof text, "%d", v[k]);
-        if (var != NULL) settable(x, var, text); /* logs why: the one Integer is an output */
+        if (var != NULL) settable(x, var); /* logs why: the one Integer is an output */
         status = GR_ERROR;
     }
     return status;
@@ -197,7 +200,9 @@ int gr_set_string(GrInstance *x, const unsigned vr[], size_t n, const char *cons
     for (k = 0; k < n; k++) {
         const GrVariable *var = variable(x, vr[k], GR_STRING, "String");
         const char *value = v[k] == NULL ? "" : v[k];
-        if (var == NULL || !settable(x, var, value)) { status = GR_ERROR; continue; }
+        int ok = var == NULL ? 0 : settable(x, var);
+        if (ok < 0) gr_log(x, GR_ERROR, "logStatusError", FIXED_MESSAGE "'%s' is ignored", var->name, x->prefix, value);
+        if (ok <= 0) { status = GR_ERROR; continue; }
         if (strlen(value) >= GR_LAW_TEXT) {
             gr_log(x, GR_ERROR, "logStatusError", "law must be one of ('dry', 'suspension'), got a "
                    "string of %lu characters; the value is ignored", (unsigned long)strlen(value));
@@ -206,6 +211,7 @@ int gr_set_string(GrInstance *x, const unsigned vr[], size_t n, const char *cons
         }
         strcpy(x->d.law, value); /* checked with the other parameters when the law is evaluated */
         x->d.stale = 1;
+        x->d.params_checked = 0;
     }
     return status;
 }

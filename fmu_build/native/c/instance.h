@@ -26,6 +26,7 @@ enum {
 typedef struct {
     char token[sizeof(GR_INSTANTIATION_TOKEN)];
     int mode, stale, valid;
+    int params_checked; /* the current parameters were found valid (reset when one is set) */
     double time;
     double real[GR_N_VARIABLES];
     int regime;
