@@ -473,3 +473,19 @@ def test_an_importer_compiles_the_shipped_sources(
     build_platform_binary(root, build_dir=tmp_path / "build")
     result = simulate_fmu(str(root), stop_time=0.1, output=["mu"])
     assert float(result["mu"][-1]) == pytest.approx(expected(CREEPING, 1.0, 1000.0, 1e-3)["mu"], rel=1e-14)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmu_manipulation_toolbox_check_is_clean(fmus: dict[int, Path], version: int) -> None:
+    """fmutool -check (fmu-manipulation-toolbox, optional): conformity and semantic checks."""
+    import shutil
+
+    tool = shutil.which("fmutool")
+    if tool is None:
+        pytest.skip("fmu-manipulation-toolbox is not installed (pip install fmu-manipulation-toolbox)")
+    done = subprocess.run([tool, "-input", str(fmus[version]), "-check"], capture_output=True, text=True,
+                          timeout=120, check=False)
+    report = done.stdout + done.stderr
+    assert done.returncode == 0, report
+    assert f"compliant with FMI-{version}.0" in report and "No semantic error" in report, report
+    assert "ERROR" not in report and "WARNING" not in report, report
