@@ -228,7 +228,7 @@ int main(int argc, char **argv) {
     if (lib == NULL) { printf("dlopen: %s\n", dlerror()); return 2; }
     LOAD(fmi2Instantiate) LOAD(fmi2FreeInstance) LOAD(fmi2SetupExperiment) LOAD(fmi2EnterInitializationMode)
     LOAD(fmi2ExitInitializationMode) LOAD(fmi2SetReal) LOAD(fmi2GetReal) LOAD(fmi2GetInteger)
-    LOAD(fmi2DoStep) LOAD(fmi2Terminate)
+    LOAD(fmi2DoStep) LOAD(fmi2Terminate) LOAD(fmi2SetString)
     if (strcmp(argv[3], "steps") == 0) {
         data = fopen(argv[2], "r");
         if (data == NULL) return 2;
@@ -290,6 +290,28 @@ int main(int argc, char **argv) {
         CHECK(fmi2GetReal(c, out, 1, got) == fmi2OK && got[0] > 0.0, "and the outputs are current");
         CHECK(fmi2SetReal(c, out, 1, &value) == fmi2Error && strstr(last_log, "mu (output)"),
               "an output cannot be set");
+        fmi2FreeInstance(c);
+        c = fmi2Instantiate("params", fmi2CoSimulation, GR_INSTANTIATION_TOKEN, "", &cb, fmi2False,
+                            fmi2False);
+        value = 0.9; /* > mu2 */
+        CHECK(fmi2SetReal(c, &mu1_vr, 1, &value) == fmi2OK, "parameters can be set before initialization");
+        fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0);
+        fmi2EnterInitializationMode(c);
+        CHECK(fmi2ExitInitializationMode(c) == fmi2Warning && strstr(last_log, "mu2 must be >= mu1"),
+              "invalid parameters are reported at exitInitializationMode");
+        CHECK(fmi2DoStep(c, 0.0, 0.1, fmi2True) == fmi2Discard, "and the steps are discarded");
+        fmi2FreeInstance(c);
+        c = fmi2Instantiate("law", fmi2CoSimulation, GR_INSTANTIATION_TOKEN, "", &cb, fmi2False, fmi2False);
+        {
+            const fmi2ValueReference law_vr = VR_law;
+            const fmi2String wet = "wet";
+            CHECK(fmi2SetString(c, &law_vr, 1, &wet) == fmi2OK, "set the law");
+        }
+        fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0);
+        fmi2EnterInitializationMode(c);
+        fmi2ExitInitializationMode(c);
+        CHECK(fmi2DoStep(c, 0.0, 0.1, fmi2True) == fmi2Discard && strstr(last_log, "law")
+              && strstr(last_log, "'wet'"), "an unknown law");
         fmi2FreeInstance(c);
         c = fmi2Instantiate("me", fmi2ModelExchange, GR_INSTANTIATION_TOKEN, "", &cb, fmi2False, fmi2False);
         fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0);

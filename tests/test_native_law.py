@@ -1,7 +1,8 @@
 """The C law of the native FMU (fmu_build/native/c/model.c) against the Python law on 10^4 random
 states: both laws (eqmu3, eqReferee), Gamma = 0 and > 0, M = 0 and > 0, pressure zero or near it,
-shear rates from 1e-14 to 1e12 of either sign. Same outputs to 1e-14 relative, same regime, and the
-same verdict on invalid inputs. The C side runs in its own process (a small driver compiled here)."""
+shear rates from 1e-14 to 1e12 of either sign (and a few from 1e-300 to 1e300). Same outputs to
+1e-14 relative, same regime, and the same verdict on invalid inputs. The C side runs in its own
+process (a small driver compiled here)."""
 
 from __future__ import annotations
 
@@ -67,6 +68,8 @@ def random_states(n: int, seed: int = 20261213) -> list[tuple[LawParameters, flo
             fluid_density=0.0 if k % 4 else 400.0,
         )
         g = 0.0 if k % 23 == 0 else log_uniform(1e-14, 1e12) * (-1.0 if k % 7 == 0 else 1.0)
+        if k % 29 == 1:  # the extremes of the doubles: I, J, Wi or the stress overflow or underflow
+            g = log_uniform(1e-300, 1e300)
         kind = k % 11
         P = 0.0 if kind == 0 else (log_uniform(1e-300, 1e-12) if kind == 1 else log_uniform(1e-6, 1e8))
         eta = 0.0 if k % 6 == 0 else log_uniform(1e-6, 10.0)

@@ -67,12 +67,12 @@ int gr_check_params(const GrParams *p, const char *law_text, char *msg, size_t s
         BAD("invalid parameter: law must be one of ('dry', 'suspension'), got '%s'", law_text);
     for (k = 0; k < 8; k++)
         if (!isfinite(values[k])) BAD("invalid parameter: %s must be finite, got %.17g", names[k], values[k]);
-    for (k = 0; k < 8; k++) {
+    for (k = 0; k < 8; k++) /* the order of LawParameters' checks: all ">= 0", then all "> 0" */
         if (sign[k] == 0 && values[k] < 0.0)
             BAD("invalid parameter: %s must be >= 0, got %.17g", names[k], values[k]);
+    for (k = 0; k < 8; k++)
         if (sign[k] == 1 && values[k] <= 0.0)
             BAD("invalid parameter: %s must be > 0, got %.17g", names[k], values[k]);
-    }
     if (p->mu2 < p->mu1) BAD("invalid parameter: mu2 must be >= mu1, got mu1=%.17g, mu2=%.17g", p->mu1, p->mu2);
     if (p->fluid_density >= p->grain_density)
         BAD("invalid parameter: fluid_density must be below grain_density, got %.17g >= %.17g "
