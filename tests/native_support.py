@@ -145,3 +145,23 @@ def macho_exports(data: bytes) -> dict[str, set[str]]:
                     names.add(_cstr(data, stroff + strx).removeprefix("_"))
         cmd_at += cmdsize
     return {arch: names}
+
+
+def macho_signed_archs(data: bytes) -> set[str]:
+    """The architectures of a (thin or universal) Mach-O file that carry a code signature
+    (LC_CODE_SIGNATURE: macOS on arm64 loads only signed code)."""
+    if data[:4] == b"\xca\xfe\xba\xbe":
+        count, = struct.unpack_from(">I", data, 4)
+        out: set[str] = set()
+        for k in range(count):
+            _cpu, _sub, offset, size, _align = struct.unpack_from(">IIIII", data, 8 + 20 * k)
+            out |= macho_signed_archs(data[offset:offset + size])
+        return out
+    _magic, cputype, _sub, _filetype, ncmds = struct.unpack_from("<IIIII", data, 0)
+    cmd_at = 32
+    for _ in range(ncmds):
+        cmd, cmdsize = struct.unpack_from("<II", data, cmd_at)
+        if cmd == 0x1D:
+            return {{0x01000007: "x86_64", 0x0100000C: "arm64"}[cputype]}
+        cmd_at += cmdsize
+    return set()

@@ -449,7 +449,7 @@ def test_cross_built_binaries_export_the_fmi_functions(tmp_path: Path) -> None:
     pytest.importorskip("ziglang", reason="the cross build needs the ziglang package")
     from fmpy.validation import validate_fmu
 
-    from tests.native_support import elf_glibc_versions, pe_imported_dlls
+    from tests.native_support import elf_glibc_versions, macho_signed_archs, pe_imported_dlls
 
     for version, folders in ((2, FMI2_FOLDERS), (3, FMI3_FOLDERS)):
         header = (fmi_header_dir() / f"fmi{version}Functions.h").read_text(encoding="utf-8")
@@ -467,6 +467,8 @@ def test_cross_built_binaries_export_the_fmi_functions(tmp_path: Path) -> None:
                 for arch, names in exports.items():
                     assert wanted <= names, (name, arch, sorted(wanted - names))
                     assert not {n for n in names if n.startswith("gr_")}, "the core's functions are hidden"
+                if suffix == ".dylib" and "arm64" in exports:
+                    assert "arm64" in macho_signed_archs(data)  # ad-hoc signed, as arm64 macOS needs
                 if suffix == ".so":
                     assert max(elf_glibc_versions(data)) <= (2, 17)
                 if suffix == ".dll":
