@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from native_support import compile_program, extract
 
 from constitutive import model
 from constitutive.params import GLASS_BEADS, LawParameters
@@ -19,7 +20,6 @@ from fmu_build.native import build_native_fmu
 from fmu_build.native.build import fmi_header_dir, fmu_file_name
 from fmu_build.native.codegen import MODEL_IDENTIFIER
 from fmu_build.slave import INFINITY_CAP, OUTPUTS, VARIABLES
-from tests.native_support import compile_program, extract
 
 VR = {v.name: i for i, v in enumerate(VARIABLES)}
 REAL_OUTPUTS = [n for n in OUTPUTS if n != "regime"]
@@ -433,7 +433,7 @@ WINDOWS_SYSTEM_DLL = re.compile(r"(kernel32|msvcrt|ucrtbase|api-ms-win-[a-z0-9-]
 
 
 def _exports(name: str, data: bytes) -> dict[str, set[str]]:
-    from tests.native_support import elf_exports, macho_exports, pe_exports
+    from native_support import elf_exports, macho_exports, pe_exports
 
     if name.endswith(".so"):
         return {"elf": elf_exports(data)}
@@ -448,8 +448,7 @@ def test_cross_built_binaries_export_the_fmi_functions(tmp_path: Path) -> None:
     binaries; each exports every FMI function of its version (read from the export tables)."""
     pytest.importorskip("ziglang", reason="the cross build needs the ziglang package")
     from fmpy.validation import validate_fmu
-
-    from tests.native_support import elf_glibc_versions, macho_signed_archs, pe_imported_dlls
+    from native_support import elf_glibc_versions, macho_signed_archs, pe_imported_dlls
 
     for version, folders in ((2, FMI2_FOLDERS), (3, FMI3_FOLDERS)):
         header = (fmi_header_dir() / f"fmi{version}Functions.h").read_text(encoding="utf-8")

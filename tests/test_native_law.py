@@ -12,12 +12,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from native_support import compile_program
 
 from constitutive import model
 from constitutive.params import LawParameters
 from fmu_build.native.build import C_DIR
 from fmu_build.slave import INFINITY_CAP
-from tests.native_support import compile_program
 
 N_POINTS = 10_000
 FIELDS = ("mu", "shear_stress", "effective_viscosity", "inertial_number", "viscous_number",
