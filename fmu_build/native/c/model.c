@@ -23,13 +23,10 @@ double gr_mu_point(double x, double Wi, double mu1, double mu2, double x0, doubl
     return mu1 * relax + (mu2 - mu1) * coupling;
 }
 
-int gr_regime(double g, double P, double d, double rho, double eta, double Gamma) {
+/* tabReg from the advection time tg, the free-fall and viscous times tf, te, the structural time
+ * tG, and which short time governs (constitutive.regimes._classify). */
+static int classify(double tg, double tf, double te, double tG, int suspension) {
     const double sep = GR_SEPARATION;
-    double tg = g == 0.0 ? INFINITY : 1.0 / g;
-    double tf = P == 0.0 ? INFINITY : d * sqrt(rho / P);
-    double te = P == 0.0 ? (eta == 0.0 ? 0.0 : INFINITY) : eta / P;
-    double tG = Gamma == 0.0 ? INFINITY : 1.0 / Gamma;
-    int suspension = eta > d * sqrt(rho * P);
     double ts = suspension ? te : tf;
     int cell;
     if (isinf(tg)) return 0;
@@ -38,6 +35,15 @@ int gr_regime(double g, double P, double d, double rho, double eta, double Gamma
     else if (tg * sep >= ts) cell = 3;           /* dense liquid */
     else cell = 4;                               /* dilute liquid (dilute viscous) */
     return cell + (suspension ? 6 : 1);
+}
+
+/* constitutive.regimes.regime_of_valid_state, with sqrt(rho/P) given (inf at P = 0). */
+static int regime_with_root(double g, double P, double root, double d, double rho, double eta, double Gamma) {
+    double tg = g == 0.0 ? INFINITY : 1.0 / g;
+    double tf = P == 0.0 ? INFINITY : d * root;
+    double te = P == 0.0 ? (eta == 0.0 ? 0.0 : INFINITY) : eta / P;
+    double tG = Gamma == 0.0 ? INFINITY : 1.0 / Gamma;
+    return classify(tg, tf, te, tG, eta > d * sqrt(rho * P));
 }
 
 static double capped(double v) {
@@ -81,13 +87,14 @@ int gr_check_params(const GrParams *p, const char *law_text, char *msg, size_t s
 }
 
 int gr_evaluate(const GrParams *p, double g, double P, double eta, GrOutputs *out, char *msg, size_t size) {
-    double a = fabs(g), I, J, Wi, mu, tau, visc;
+    double a = fabs(g), root, I, J, Wi, mu, tau, visc;
     if (!isfinite(g)) BAD("input shear_rate must be finite, got %.17g 1/s", g);
     if (!(P >= 0.0) || isinf(P)) BAD("input pressure must be finite and >= 0, got %.17g", P);
     if (!(eta >= 0.0) || isinf(eta)) BAD("input fluid_viscosity must be finite and >= 0, got %.17g", eta);
     /* the numbers (constitutive.numbers) and eqmu3 / eqReferee */
+    root = P == 0.0 ? INFINITY : sqrt(p->grain_density / P); /* t_ff = d root */
     if (a == 0.0) I = 0.0;
-    else I = P == 0.0 ? INFINITY : a * p->grain_diameter * sqrt(p->grain_density / P);
+    else I = P == 0.0 ? INFINITY : a * p->grain_diameter * root;
     J = eta * a == 0.0 ? 0.0 : (P == 0.0 ? INFINITY : eta * a / P);
     Wi = p->Gamma == 0.0 ? INFINITY : a / p->Gamma;
     if (p->law == GR_LAW_DRY) mu = gr_mu_point(I, Wi, p->mu1, p->mu2, p->I0, p->M);
@@ -103,6 +110,6 @@ int gr_evaluate(const GrParams *p, double g, double P, double eta, GrOutputs *ou
     out->inertial_number = capped(I);
     out->viscous_number = capped(J);
     out->weissenberg_number = capped(Wi);
-    out->regime = gr_regime(a, P, p->grain_diameter, p->grain_density, eta, p->Gamma);
+    out->regime = regime_with_root(a, P, root, p->grain_diameter, p->grain_density, eta, p->Gamma);
     return 0;
 }

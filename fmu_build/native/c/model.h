@@ -31,14 +31,12 @@ typedef struct {
 int gr_check_params(const GrParams *p, const char *law_text, char *msg, size_t size);
 
 /* The law at shear rate `g` (a negative one reverses the stress), pressure `P`, fluid viscosity
- * `eta` for valid parameters. Infinite values are capped at +-GR_INFINITY_CAP. Returns 0, or
+ * `eta` for valid parameters, and the regime code of tabReg (0 at rest, 1-5 dry, 6-10 suspension).
+ * Infinite values are capped at +-GR_INFINITY_CAP. Returns 0, or
  * nonzero with `out` untouched and `msg` naming the bad input and its value. */
 int gr_evaluate(const GrParams *p, double g, double P, double eta, GrOutputs *out, char *msg, size_t size);
 
 /* The raw law of eqmu3/eqReferee (x = I or J), as constitutive.laws.mu_point. */
 double gr_mu_point(double x, double Wi, double mu1, double mu2, double x0, double M);
-
-/* The tabReg regime code (0 at rest, 1-5 dry, 6-10 suspension) of a validated state, g >= 0. */
-int gr_regime(double g, double P, double d, double rho, double eta, double Gamma);
 
 #endif
