@@ -16,7 +16,7 @@ from native_support import compile_program, extract
 
 from constitutive import model
 from constitutive.params import GLASS_BEADS, LawParameters
-from fmu_build.native import build_native_fmu
+from fmu_build.native import build_native_fmu, validate_native_fmu
 from fmu_build.native.build import fmi_header_dir, fmu_file_name
 from fmu_build.native.codegen import MODEL_IDENTIFIER
 from fmu_build.slave import INFINITY_CAP, OUTPUTS, VARIABLES
@@ -60,6 +60,7 @@ def test_fmpy_validates_the_fmu(fmus: dict[int, Path], version: int) -> None:
     from fmpy.validation import validate_fmu
 
     assert validate_fmu(str(fmus[version])) == []
+    assert validate_native_fmu(fmus[version]) == []
     md = read_model_description(str(fmus[version]))
     assert md.coSimulation is not None and md.modelExchange is not None
     assert md.coSimulation.modelIdentifier == MODEL_IDENTIFIER
@@ -473,7 +474,7 @@ def test_cross_built_binaries_export_the_fmi_functions(tmp_path: Path) -> None:
                 if suffix == ".dll":
                     dlls = pe_imported_dlls(data)
                     assert dlls and all(WINDOWS_SYSTEM_DLL.fullmatch(d) for d in dlls), dlls
-        assert validate_fmu(str(fmu)) == []
+        assert validate_fmu(str(fmu)) == [] and validate_native_fmu(fmu) == []
 
 
 @pytest.mark.slow
@@ -512,3 +513,16 @@ def test_fmu_manipulation_toolbox_check_is_clean(fmus: dict[int, Path], version:
     assert done.returncode == 0, report
     assert f"compliant with FMI-{version}.0" in report and "No semantic error" in report, report
     assert "ERROR" not in report and "WARNING" not in report, report
+
+
+def test_validation_names_what_is_missing(fmus: dict[int, Path], tmp_path: Path) -> None:
+    stripped = tmp_path / "stripped.fmu"
+    with zipfile.ZipFile(fmus[3]) as src, zipfile.ZipFile(stripped, "w") as dst:
+        for item in src.infolist():
+            name = item.filename
+            if not name.startswith("binaries/") and not name.endswith("buildDescription.xml"):
+                dst.writestr(item, src.read(item.filename))
+    problems = validate_native_fmu(stripped)
+    assert "the FMU has no binary" in problems
+    assert "sources/buildDescription.xml is missing from the FMU" in problems
+    assert validate_native_fmu(tmp_path / "none.fmu") == [f"no FMU file at {str(tmp_path / 'none.fmu')!r}"]

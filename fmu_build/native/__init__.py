@@ -3,8 +3,9 @@ Windows and macOS (cross-compiled with the ``ziglang`` package, or the host's wi
 compiler), no Python in the host.
 
 ``build_native_fmu(params, out_dir, fmi_version=2, cross=None)`` builds it
-(:mod:`fmu_build.native.build`); the variables are generated from the table of the pythonfmu
-slave, :data:`fmu_build.slave.VARIABLES` (:mod:`fmu_build.native.codegen`).
+(:mod:`fmu_build.native.build`), ``validate_native_fmu(path)`` checks one; the variables are
+generated from the table of the pythonfmu slave, :data:`fmu_build.slave.VARIABLES`
+(:mod:`fmu_build.native.codegen`).
 """
 
 from __future__ import annotations
@@ -26,4 +27,11 @@ def build_native_fmu(
     return _build(params, out_dir, fmi_version, cross)
 
 
-__all__ = ["build_native_fmu"]
+def validate_native_fmu(path: str | Path) -> list[str]:
+    """Problems found in the native FMU at ``path`` (see :mod:`fmu_build.native.validation`)."""
+    from fmu_build.native.validation import validate_native_fmu as _validate
+
+    return _validate(path)
+
+
+__all__ = ["build_native_fmu", "validate_native_fmu"]

@@ -1,0 +1,54 @@
+"""Checks of a built native FMU: FMPy's validation plus what this FMU promises on top of it."""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+from fmu_build import slave
+from fmu_build.native import codegen
+
+
+def validate_native_fmu(path: str | Path) -> list[str]:
+    """Problems found in the native FMU at ``path`` (an empty list when there are none): FMPy's
+    schema and model-structure validation, both interfaces with FMU states, the variable table of
+    :data:`fmu_build.slave.VARIABLES`, the C sources and at least one binary."""
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+
+    fmu = Path(path)
+    if not fmu.is_file():
+        return [f"no FMU file at {str(fmu)!r}"]
+    problems = list(validate_fmu(str(fmu)))
+    if problems:
+        return problems
+    md = read_model_description(str(fmu))
+    version = int(md.fmiVersion[0])
+    for kind, interface in (("co-simulation", md.coSimulation), ("model-exchange", md.modelExchange)):
+        if interface is None or interface.modelIdentifier != codegen.MODEL_IDENTIFIER:
+            problems.append(f"no {kind} interface {codegen.MODEL_IDENTIFIER!r}")
+        elif not (interface.canGetAndSetFMUstate and interface.canSerializeFMUstate):
+            problems.append(f"the {kind} interface does not declare FMU state get/set and serialization")
+    declared = {v.name: v for v in md.modelVariables}
+    for vr, var in enumerate(slave.VARIABLES):
+        got = declared.get(var.name)
+        if got is None:
+            problems.append(f"variable {var.name} is missing")
+            continue
+        have = (got.valueReference, got.causality, got.variability)
+        want = (vr, var.causality, var.variability)
+        if have != want:
+            problems.append(f"variable {var.name}: value reference, causality, variability {have}, "
+                            f"expected {want}")
+    with zipfile.ZipFile(fmu) as zf:
+        names = set(zf.namelist())
+    glue = codegen.GLUE.get(version, "")
+    for name in (*codegen.CORE_SOURCES, glue, *codegen.HEADERS):
+        if f"sources/{name}" not in names:
+            problems.append(f"sources/{name} is missing from the FMU")
+    if version == 3 and "sources/buildDescription.xml" not in names:
+        problems.append("sources/buildDescription.xml is missing from the FMU")
+    if not any(n.startswith("binaries/") and n.rsplit("/", 1)[-1].startswith(codegen.MODEL_IDENTIFIER + ".")
+               for n in names):
+        problems.append("the FMU has no binary")
+    return problems
