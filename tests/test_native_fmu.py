@@ -526,3 +526,27 @@ def test_validation_names_what_is_missing(fmus: dict[int, Path], tmp_path: Path)
     assert "the FMU has no binary" in problems
     assert "sources/buildDescription.xml is missing from the FMU" in problems
     assert validate_native_fmu(tmp_path / "none.fmu") == [f"no FMU file at {str(tmp_path / 'none.fmu')!r}"]
+
+
+def test_ecos_runs_two_connected_instances(fmus: dict[int, Path]) -> None:
+    """ecos (ecospy, optional; its C++ master crashed on the pythonfmu FMU): a connected chain."""
+    try:
+        from ecospy import EcosSimulation, EcosSimulationStructure
+    except (ImportError, OSError) as exc:  # OSError: its library's own dependencies (libtbb) absent
+        pytest.skip(f"ecospy is not usable here: {exc}")
+    structure = EcosSimulationStructure()
+    structure.add_model("up", fmus[2])
+    structure.add_model("down", fmus[2])
+    structure.make_real_connection("up::shear_stress", "down::pressure")
+    with EcosSimulation(structure=structure, step_size=0.01) as sim:
+        sim.set_real("up::shear_rate", 20.0)
+        sim.set_real("up::pressure", 2500.0)
+        sim.set_real("down::shear_rate", -5.0)
+        sim.init()
+        sim.step(4)
+        stress = expected(CREEPING, 20.0, 2500.0, CREEPING.fluid_viscosity)["shear_stress"]
+        assert sim.get_real("down::pressure") == pytest.approx(stress, rel=1e-14)
+        want = expected(CREEPING, -5.0, stress, CREEPING.fluid_viscosity)
+        assert sim.get_real("down::shear_stress") == pytest.approx(want["shear_stress"], rel=1e-14)
+        assert sim.get_integer("down::regime") == want["regime"]
+        sim.terminate()
