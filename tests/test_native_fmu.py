@@ -550,3 +550,86 @@ def test_ecos_runs_two_connected_instances(fmus: dict[int, Path]) -> None:
         assert sim.get_real("down::shear_stress") == pytest.approx(want["shear_stress"], rel=1e-14)
         assert sim.get_integer("down::regime") == want["regime"]
         sim.terminate()
+
+
+C_HOST_FMI3 = r"""
+#define _POSIX_C_SOURCE 200809L
+#include <dlfcn.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include "fmi3Functions.h"
+#include "config.h"
+
+static char last_log[2048];
+static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message) {
+    (void)env; (void)status; (void)category;
+    snprintf(last_log, sizeof last_log, "%s", message);
+}
+
+#define LOAD(f) f##TYPE *f = (f##TYPE *)dlsym(lib, #f); if (f == NULL) { printf("no %s\n", #f); return 2; }
+#define CHECK(cond, what) if (!(cond)) { printf("FAILED: %s (log: %s)\n", what, last_log); return 1; }
+
+int main(int argc, char **argv) {
+    const fmi3ValueReference in[3] = {VR_shear_rate, VR_pressure, VR_fluid_viscosity};
+    const fmi3ValueReference out[2] = {VR_mu, VR_shear_stress}, regime_vr = VR_regime;
+    double u[3], want[3], got[2], value;
+    fmi3Boolean event, terminate, early;
+    fmi3Float64 last;
+    fmi3Int32 regime;
+    fmi3Instance c;
+    long step;
+    void *lib;
+    if (argc != 2) return 2;
+    lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (lib == NULL) { printf("dlopen: %s\n", dlerror()); return 2; }
+    LOAD(fmi3InstantiateCoSimulation) LOAD(fmi3InstantiateModelExchange) LOAD(fmi3FreeInstance)
+    LOAD(fmi3EnterInitializationMode) LOAD(fmi3ExitInitializationMode) LOAD(fmi3SetFloat64)
+    LOAD(fmi3GetFloat64) LOAD(fmi3GetInt32) LOAD(fmi3DoStep) LOAD(fmi3Terminate)
+    if (scanf("%lf %lf %lf %lf %lf %lf", &u[0], &u[1], &u[2], &want[0], &want[1], &want[2]) != 6) return 2;
+    c = fmi3InstantiateCoSimulation("law", GR_INSTANTIATION_TOKEN, NULL, fmi3False, fmi3False, fmi3False,
+                                    fmi3False, NULL, 0, NULL, logger, NULL);
+    CHECK(c != NULL, "instantiate");
+    CHECK(fmi3EnterInitializationMode(c, fmi3False, 0.0, 0.0, fmi3False, 0.0) == fmi3OK, "enter init");
+    CHECK(fmi3ExitInitializationMode(c) == fmi3OK, "exit init");
+    for (step = 0; step < 100000; step++) {
+        CHECK(fmi3SetFloat64(c, in, 3, u, 3) == fmi3OK, "set");
+        CHECK(fmi3DoStep(c, step * 1e-3, 1e-3, fmi3True, &event, &terminate, &early, &last) == fmi3OK,
+              "step");
+        CHECK(fmi3GetFloat64(c, out, 2, got, 2) == fmi3OK, "get");
+    }
+    CHECK(fmi3GetInt32(c, &regime_vr, 1, &regime, 1) == fmi3OK && regime == (int)want[2], "regime");
+    CHECK(fabs(got[0] - want[0]) <= 1e-14 * fabs(want[0]) && fabs(got[1] - want[1]) <= 1e-14 * fabs(want[1]),
+          "outputs match the Python law");
+    value = -3.0;
+    fmi3SetFloat64(c, &in[1], 1, &value, 1);
+    CHECK(fmi3DoStep(c, 0.0, 1e-3, fmi3True, &event, &terminate, &early, &last) == fmi3Discard
+          && strstr(last_log, "pressure") && strstr(last_log, "-3"), "a negative pressure discards the step");
+    CHECK(fmi3Terminate(c) == fmi3OK, "terminate");
+    fmi3FreeInstance(c);
+    c = fmi3InstantiateModelExchange("me", GR_INSTANTIATION_TOKEN, NULL, fmi3False, fmi3False, NULL, logger);
+    fmi3EnterInitializationMode(c, fmi3False, 0.0, 0.0, fmi3False, 0.0);
+    fmi3ExitInitializationMode(c);
+    value = NAN;
+    fmi3SetFloat64(c, &in[0], 1, &value, 1);
+    CHECK(fmi3GetFloat64(c, out, 2, got, 2) == fmi3Error && strstr(last_log, "shear_rate"),
+          "model exchange: a NaN shear rate is an error");
+    fmi3FreeInstance(c);
+    printf("fmi3 ok\n");
+    dlclose(lib);
+    return 0;
+}
+"""
+
+
+def test_c_host_runs_the_fmi3_fmu(fmus: dict[int, Path], tmp_path: Path) -> None:
+    """FMI 3.0 in a C host: 10^5 co-simulation steps match the Python law; bad inputs give
+    fmi3Discard (co-simulation) and fmi3Error (model exchange) with the input named in the log."""
+    root = extract(fmus[3], tmp_path / "fmi3")
+    exe = compile_program(C_HOST_FMI3, root / "host3", sources=root / "sources", libs=("-ldl", "-lm"))
+    (lib,) = sorted((root / "binaries").glob(f"*/{MODEL_IDENTIFIER}.*"))
+    want = expected(CREEPING, -7.5, 3e3, 2e-3)
+    data = " ".join(repr(x) for x in (-7.5, 3e3, 2e-3, want["mu"], want["shear_stress"], want["regime"]))
+    done = subprocess.run([str(exe), str(lib)], input=data, capture_output=True, text=True, timeout=120,
+                          check=False)
+    assert done.returncode == 0 and "fmi3 ok" in done.stdout, done.stdout + done.stderr
