@@ -55,9 +55,10 @@ def builder(model: str, backend: str, fmi_version: int) -> Any:
                          f"installation ({module}.{name} not found)") from None
 
 
-#: modelName -> (module, function) of the validator that knows that FMU's own checks.
+#: model identifier -> (module, function) of the validator that knows that FMU's own checks.
 VALIDATORS: dict[str, tuple[str, str]] = {
     "GranularRheology": ("fmu_build", "validate"),
+    "GranularRheologyNative": ("fmu_build.native", "validate_native_fmu"),
     "GranularLayer": ("fmu_build.layer", "validate_layer"),
 }
 
@@ -67,9 +68,11 @@ def validate_any(path: Path) -> list[str]:
     from fmpy import read_model_description
 
     try:
-        name = read_model_description(str(path), validate=False).modelName
+        md = read_model_description(str(path), validate=False)
     except Exception as exc:  # noqa: BLE001 - FMPy raises many kinds for a broken archive
         return [f"not a readable FMU: {' '.join(str(exc).split())}"]
+    interface = md.coSimulation or md.modelExchange
+    name = interface.modelIdentifier if interface is not None else md.modelName
     module, function = VALIDATORS.get(name, ("fmpy.validation", "validate_fmu"))
     try:
         check = getattr(importlib.import_module(module), function)
