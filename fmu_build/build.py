@@ -254,6 +254,12 @@ def _raw_model_description(files: dict[str, bytes]) -> bytes:
         resources = stage / "resources"
         entry = files["resources/slavemodule.txt"].decode()
         package = entry.replace(MODULE_PREFIX, PACKAGE_PREFIX)
+        def ours(name: str) -> bool:
+            return name == package or name.startswith(package + ".")
+
+        # an FMU of this very build may be running in this process: set its modules aside and
+        # put them back, so that the staged copy neither uses nor replaces them
+        running = {name: sys.modules.pop(name) for name in [m for m in sys.modules if ours(m)]}
         saved_path = list(sys.path)
         sys.path.insert(0, str(resources))
         try:
@@ -262,8 +268,9 @@ def _raw_model_description(files: dict[str, bytes]) -> bytes:
             xml = ET.tostring(instance.to_xml(), encoding="UTF-8")
         finally:
             sys.path[:] = saved_path
-            for name in [m for m in sys.modules if m == package or m.startswith(package + ".")]:
+            for name in [m for m in sys.modules if ours(m)]:
                 del sys.modules[name]
+            sys.modules.update(running)
     return xml
 
 

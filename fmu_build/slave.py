@@ -177,8 +177,9 @@ def law_package() -> str:
     with a name unique to the build (see :mod:`fmu_build.build`), so the law is its sibling
     modules; imported from the library (``fmu_build.slave``) it is ``constitutive``.
     """
-    here = os.path.dirname(os.path.abspath(__file__))
-    if __package__ and os.path.isfile(os.path.join(here, "model.py")):
+    # by name, not by the files beside this one: an FMU unpacked earlier in this process (the same
+    # build, the same names) may have been deleted while its modules stay loaded
+    if __package__ and __package__ != "fmu_build":
         return __package__
     return LAW_PACKAGE
 
