@@ -109,10 +109,22 @@ def mu_I_Wi_slope(
         raise ValueError(f"mu2 must be >= mu1 (delta_D >= delta_S), got mu1={m1!r}, mu2={m2!r}")
     i0 = chk.positive_float("I0", I0)
     mm = chk.nonnegative_finite_float("M", M)
-    with np.errstate(invalid="ignore", over="ignore"):
-        d_i = (m2 - m1) * i0 / (ii + i0) ** 2  # -> 0 at I = inf
-        d_wi = np.zeros_like(wi) if mm == 0.0 else m1 * mm / (wi + mm) ** 2  # -> 0 at Wi = inf
+    d_i, d_wi = mu_slope_point(ii, wi, m1, m2, i0, mm)
     return chk.scalar_or_array(d_i), chk.scalar_or_array(d_wi)
+
+
+def mu_slope_point(
+    x: np.ndarray, Wi: np.ndarray, mu1: float, mu2: float, x0: float, M: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`mu_I_Wi_slope` of validated arrays (``x, Wi >= 0``, the constants as checked there).
+
+    The one place of the derivative's formula; the per-iterate path of the flow solvers'
+    Newton tangent (:mod:`continuum.stress`), which builds ``x`` and ``Wi`` non-negative.
+    """
+    with np.errstate(invalid="ignore", over="ignore"):
+        d_x = (mu2 - mu1) * x0 / (x + x0) ** 2  # -> 0 at x = inf
+        d_wi = np.zeros_like(Wi) if M == 0.0 else mu1 * M / (Wi + M) ** 2  # -> 0 at Wi = inf
+    return d_x, d_wi
 
 
 def mu_J_Wi(J: ArrayLike, Wi: ArrayLike, mu1: float, mu2: float, J0: float, M: float) -> Float:

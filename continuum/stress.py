@@ -126,7 +126,7 @@ class FlowStress:
         x = a * ts
         wi = a / p.Gamma if p.Gamma > 0.0 else np.full_like(a, np.inf)
         mu = laws.mu_point(x, wi, p.mu1, p.mu2, p.x0, p.M)  # x, wi >= 0 by construction
-        d_x, d_wi = laws.mu_I_Wi_slope(x, wi, p.mu1, p.mu2, p.x0, p.M)
+        d_x, d_wi = laws.mu_slope_point(x, wi, p.mu1, p.mu2, p.x0, p.M)  # x, wi >= 0 here
         slope = d_x * ts + d_wi / p.Gamma if p.Gamma > 0.0 else d_x * ts
         if not self.regularized:
             return mu * pressure * np.sign(g), pressure * slope, x
