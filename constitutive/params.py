@@ -25,13 +25,10 @@ A provenance read back is exactly what :func:`json_safe` made of it (it is idemp
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import json
 import math
 import numbers
-import os
-import secrets
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path, PurePath
@@ -238,21 +235,13 @@ def json_safe(obj: Any) -> Any:
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` through a temporary file in the same folder and a rename.
+    """Write ``text`` (UTF-8) to ``path`` atomically (:func:`constitutive.atomic.atomic_write`).
 
     A reader sees the old file or the new one, never a part; on failure nothing is left behind.
     """
-    p = Path(path)
-    tmp = p.with_name(f".{p.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp")
-    try:
-        with open(tmp, "x", encoding="utf-8", newline="\n") as fh:  # the umask's permissions
-            fh.write(text)
-        os.replace(tmp, p)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-    return p
+    from constitutive.atomic import atomic_write  # here: the FMU's copy of the law never writes
+
+    return atomic_write(path, lambda fh: fh.write(text))
 
 
 def _real(key: str, value: Any, kind: str = "a number") -> float:

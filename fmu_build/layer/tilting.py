@@ -27,6 +27,7 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 
+from constitutive.atomic import atomic_write
 from constitutive.params import GLASS_BEADS, LawParameters
 from fmu_build.layer import engine
 from fmu_build.layer.schedule_slave import SCHEDULE_PARAMETERS, slope_at
@@ -123,11 +124,7 @@ class SystemFiles:
 
 
 def _atomic_write(path: Path, data: bytes) -> Path:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".")
-    with os.fdopen(fd, "wb") as f:
-        f.write(data)
-    os.replace(tmp, path)
-    return path
+    return atomic_write(path, lambda fh: fh.write(data), binary=True)
 
 
 def _xml(root: ET.Element) -> bytes:
