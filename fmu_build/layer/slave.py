@@ -1,11 +1,12 @@
 """The co-simulation slave of the flowing layer: a pythonfmu ``Fmi2Slave`` around :mod:`.engine`.
 
-The build (:mod:`fmu_build.layer.build`) copies this file into the FMU's resources as
-``granular_layer_slave.py``, next to ``granular_layer_engine.py`` (:mod:`fmu_build.layer.engine`),
-copies of the ``constitutive`` and ``continuum`` packages, ``parameters.json`` (the law) and
-``layer.json`` (the default settings). It imports nothing of this project at module level:
-:func:`load_engine` imports the shipped packages and the engine while the host's modules of the
-same names are set aside, then puts the host's back, so neither copy sees the other.
+The build (:mod:`fmu_build.layer.build`) copies this file verbatim into the FMU's private
+package (a name unique to the build, ``granular_layer_<digest>``) as its module ``slave``, beside
+``engine`` (:mod:`fmu_build.layer.engine`) and the modules of ``constitutive`` and ``continuum``
+the engine needs, all with their imports renamed into the package; ``parameters.json`` (the law)
+and ``layer.json`` (the default settings) are in the resources. It imports nothing of this project
+at module level: :func:`load_engine` imports the engine of its own package, so it never touches
+(nor is shadowed by) a ``constitutive`` or ``continuum`` the host process has imported itself.
 
 Behaviour, in FMI terms:
 
@@ -31,12 +32,12 @@ Behaviour, in FMI terms:
 
 from __future__ import annotations
 
-import _imp
-import importlib.util
+import importlib
 import json
 import math
 import os
 import sys
+import threading
 import types
 from dataclasses import dataclass
 from typing import Any
@@ -46,10 +47,9 @@ from pythonfmu import variables as fmivar
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.fmi2slave import Fmi2Slave
 
-#: Files and packages the build puts in the FMU's resources.
+#: Files the build puts in the FMU's resources, and the packages it ships in the private package.
 PARAMETER_FILE = "parameters.json"
 SETTINGS_FILE = "layer.json"
-ENGINE_FILE = "granular_layer_engine.py"
 PACKAGES = ("constitutive", "continuum")
 #: Start value of the slope when the build does not set one [deg].
 START_SLOPE = 25.0
@@ -139,77 +139,41 @@ _KIND = {v.name: v.kind for v in VARIABLES}
 
 @dataclass(frozen=True)
 class Engine:
-    """The modules the slave uses, loaded from the FMU's copies of the packages."""
+    """The modules the slave uses, loaded from the FMU's private package (or the library)."""
 
-    engine: types.ModuleType  #: fmu_build.layer.engine (as granular_layer_engine)
-    params: types.ModuleType  #: constitutive.params
-
-
-_ENGINE_CACHE: list[Engine] = []  # one per slave module (each build has its own module name)
+    engine: types.ModuleType  #: fmu_build.layer.engine (``<package>.engine`` in the FMU)
+    params: types.ModuleType  #: constitutive.params (``<package>.constitutive.params`` in the FMU)
 
 
-def load_engine(resources: str | None) -> Engine:
-    """The engine and the law shipped in ``resources`` (the host's when None or absent).
+_ENGINE_LOCK = threading.Lock()
+_ENGINE_CACHE: list[Engine] = []  # one per slave module (each build has its own package name)
 
-    Runs under the interpreter's global import lock: a master that instantiates FMUs from several
-    threads (libcosim) cannot see ``sys.modules`` while the host's packages are set aside.
+
+def engine_modules() -> tuple[str, str]:
+    """Names of the engine's and the law parameters' modules this slave uses.
+
+    In the FMU this file is the module ``slave`` of a private package with a name unique to the
+    build (see :mod:`fmu_build.layer.build`), beside ``engine`` and the renamed copies of
+    ``constitutive`` and ``continuum``; imported from the library it uses the library's.
     """
-    _imp.acquire_lock()
-    try:
+    here = os.path.dirname(os.path.abspath(__file__))
+    if __package__ and all(os.path.isdir(os.path.join(here, p)) for p in PACKAGES):
+        return f"{__package__}.engine", f"{__package__}.constitutive.params"
+    return "fmu_build.layer.engine", "constitutive.params"
+
+
+def load_engine() -> Engine:
+    """The engine and the law of :func:`engine_modules` (loaded once, under a lock).
+
+    The FMU's copies live under the private package's own top-level name, so importing them
+    neither reads nor writes the host's ``constitutive``/``continuum`` entries of ``sys.modules``;
+    the import system and the lock make concurrent first instantiations (two threads) safe.
+    """
+    with _ENGINE_LOCK:
         if not _ENGINE_CACHE:
-            if resources and all(os.path.isdir(os.path.join(resources, p)) for p in PACKAGES):
-                _ENGINE_CACHE.append(_import_isolated(os.path.realpath(resources)))
-            else:
-                import constitutive.params
-                import fmu_build.layer.engine
-
-                _ENGINE_CACHE.append(Engine(fmu_build.layer.engine, constitutive.params))
+            engine, params = engine_modules()
+            _ENGINE_CACHE.append(Engine(importlib.import_module(engine), importlib.import_module(params)))
         return _ENGINE_CACHE[0]
-    finally:
-        _imp.release_lock()
-
-
-def _import_isolated(resources: str) -> Engine:
-    """Import the shipped packages and the engine without disturbing the host's ``sys.modules``.
-
-    Generalizes ``fmu_build.slave._import_isolated`` to two packages and a module that imports
-    them: the engine's ``from continuum import ...`` must see the FMU's copies.
-    """
-
-    def ours(name: str) -> bool:
-        return any(name == p or name.startswith(p + ".") for p in PACKAGES)
-
-    def take() -> dict[str, types.ModuleType]:
-        return {n: sys.modules.pop(n) for n in [n for n in sys.modules if ours(n)]}
-
-    engine_name = __name__ + "_engine"
-    host = take()
-    try:
-        for package in PACKAGES:
-            root = os.path.join(resources, package)
-            spec = importlib.util.spec_from_file_location(
-                package, os.path.join(root, "__init__.py"), submodule_search_locations=[root]
-            )
-            if spec is None or spec.loader is None:
-                raise ImportError(f"no {package} package in {resources!r}")
-            module = importlib.util.module_from_spec(spec)
-            sys.modules[package] = module
-            spec.loader.exec_module(module)
-        params = importlib.import_module("constitutive.params")
-        spec = importlib.util.spec_from_file_location(engine_name, os.path.join(resources, ENGINE_FILE))
-        if spec is None or spec.loader is None:
-            raise ImportError(f"no {ENGINE_FILE} in {resources!r}")
-        engine = importlib.util.module_from_spec(spec)
-        sys.modules[engine_name] = engine
-        spec.loader.exec_module(engine)
-        loaded = [m for n, m in sys.modules.items() if ours(n)]
-    finally:
-        take()
-        sys.modules.update(host)
-    for module in loaded:
-        if not os.path.realpath(getattr(module, "__file__", "") or "").startswith(resources + os.sep):
-            raise ImportError(f"{module.__name__} was loaded from {module.__file__!r}, not {resources!r}")
-    return Engine(engine, params)
 
 
 def _move_to_end_of_sys_path(path: str | None) -> None:
@@ -235,7 +199,7 @@ class GranularLayer(Fmi2Slave):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         _move_to_end_of_sys_path(self.resources)
-        self._modules = load_engine(self.resources)
+        self._modules = load_engine()
         law, settings = self._defaults()
         self._law_defaults = law
         self._mode = "instantiated"

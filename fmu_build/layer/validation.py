@@ -6,7 +6,7 @@ import zipfile
 from pathlib import Path
 
 from fmu_build.layer import slave
-from fmu_build.layer.build import SLAVE_FILE
+from fmu_build.layer.build import MODULE_PREFIX, PACKAGE_PREFIX
 
 
 def validate(path: str | Path) -> list[str]:
@@ -41,9 +41,11 @@ def validate(path: str | Path) -> list[str]:
             problems.append(f"variable {var.name} has no description")
     with zipfile.ZipFile(fmu) as zf:
         names = set(zf.namelist())
-    required = [f"resources/{p}/__init__.py" for p in slave.PACKAGES] + [
-        f"resources/{name}" for name in (slave.PARAMETER_FILE, slave.SETTINGS_FILE, slave.ENGINE_FILE,
-                                         SLAVE_FILE, "slavemodule.txt")
-    ] + ["documentation/index.html"]
+        entry = zf.read("resources/slavemodule.txt").decode() if "resources/slavemodule.txt" in names else ""
+    package = "resources/" + entry.replace(MODULE_PREFIX, PACKAGE_PREFIX)
+    required = [f"{package}/{p}/__init__.py" for p in slave.PACKAGES]
+    required += [f"{package}/{name}" for name in ("__init__.py", "slave.py", "engine.py")]
+    required += [f"resources/{n}" for n in (slave.PARAMETER_FILE, slave.SETTINGS_FILE, "slavemodule.txt")]
+    required += [f"resources/{entry}.py", "documentation/index.html", "licenses/LICENSE.txt"]
     problems += [f"{name} is missing from the FMU" for name in required if name not in names]
     return problems
