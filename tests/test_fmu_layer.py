@@ -3,6 +3,7 @@ independent instances, the tilting-plane system."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -255,3 +256,90 @@ def test_the_committed_system_files_are_those_the_code_writes() -> None:
     case = tilting.example_cases()[0]
     assert (EXAMPLE / tilting.OSP_FILE).read_bytes() == tilting.osp_structure(case, 0.01)
     assert (EXAMPLE / tilting.SSD_FILE).read_bytes() == tilting.ssd_structure(case, 0.01)
+
+
+def test_a_rebuild_is_byte_identical_and_ships_the_guard_and_licenses(fmus: tuple[Path, Path],
+                                                                       tmp_path: Path) -> None:
+    # before: pythonfmu's random GUID and generation date made every build differ
+    again = build_layer_fmu(GLASS_BEADS, tmp_path), build_schedule_fmu(tmp_path)
+    for first, second in zip(fmus, again, strict=True):
+        assert first.read_bytes() == second.read_bytes(), first.name
+    other = build_layer_fmu(GLASS_BEADS, tmp_path / "deeper", depth=0.02)
+    assert read_model_description(str(other)).guid != read_model_description(str(fmus[0])).guid
+    import shutil
+    import zipfile
+
+    names = set(zipfile.ZipFile(fmus[0]).namelist())
+    assert {"licenses/LICENSE.txt", "licenses/pythonfmu-LICENSE.txt"} <= names
+    if sys.platform == "linux" and (shutil.which("cc") or shutil.which("gcc")):
+        assert "binaries/linux64/pythonfmu-wrapper.so" in names  # the guard in front of it
+    # the private package holds the engine and what it imports, nothing of mct or plotting
+    shipped = {n.split("/", 2)[2] for n in names if n.startswith("resources/granular_layer_")
+               and n.count("/") >= 2}
+    assert {"slave.py", "engine.py", "continuum/__init__.py", "constitutive/params.py"} <= shipped
+    assert not any(n.startswith(("constitutive/mct", "constitutive/plotting")) for n in shipped)
+
+
+def test_a_step_before_initialization_is_an_error(unzipped: str) -> None:
+    if not Path(unzipped, "binaries", "linux64", "pythonfmu-wrapper.so").is_file():
+        pytest.skip("no guard library (not Linux or no C compiler)")
+    md = read_model_description(unzipped)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="GranularLayer",
+                    instanceName="early")
+    fmu.instantiate()
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.0, 0.01)
+    fmu.freeInstance()
+
+
+def test_two_threads_instantiating_leave_the_hosts_modules_alone(unzipped: str) -> None:
+    # before: the slave popped the host's constitutive/continuum from sys.modules while it
+    # imported its copies (issue 14, item 1, for the layer FMU): a host thread looking them up
+    # meanwhile missed them (over 1e5 misses in 3 of 3 runs); now the copies have their own names
+    code = """
+    import sys, threading
+    import constitutive.model, continuum
+    from fmpy import read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    d = sys.argv[1]
+    md = read_model_description(d)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    host = {n: m for n, m in sys.modules.items() if n.split(".")[0] in ("constitutive", "continuum")}
+    errors, done, misses, stop = [], [], [], threading.Event()
+    barrier = threading.Barrier(2)
+    def watch():  # a host thread using its own modules while the FMU loads
+        while not stop.is_set():
+            if (sys.modules.get("continuum") is not continuum
+                    or sys.modules.get("constitutive.model") is not constitutive.model):
+                misses.append(1)
+    watcher = threading.Thread(target=watch); watcher.start()
+    def run(name):
+        try:
+            f = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier="GranularLayer", instanceName=name)
+            barrier.wait()
+            f.instantiate(); f.setupExperiment(startTime=0)
+            f.enterInitializationMode(); f.exitInitializationMode()
+            f.setReal([vr["slope"]], [27.0]); f.doStep(0.0, 0.01)
+            done.append(f.getReal([vr["surface_velocity"]])[0])
+        except Exception as exc:
+            errors.append(repr(exc))
+    threads = [threading.Thread(target=run, args=(f"t{i}",)) for i in range(2)]
+    [t.start() for t in threads]; [t.join() for t in threads]
+    stop.set(); watcher.join()
+    assert not errors, errors
+    assert not misses, f"the host's modules were missing {len(misses)} times"
+    now = {n: m for n, m in sys.modules.items() if n.split(".")[0] in ("constitutive", "continuum")}
+    assert now == host, sorted(set(now) ^ set(host))
+    assert sys.modules["constitutive.model"] is constitutive.model and sys.modules["continuum"] is continuum
+    assert not any(d in (getattr(m, "__file__", "") or "") for m in now.values())
+    print(len(done), len(set(done)), done[0] > 0.0)
+    """
+    import os
+    import subprocess
+    import textwrap
+
+    root = str(Path(__file__).resolve().parents[1])
+    run = subprocess.run([sys.executable, "-c", textwrap.dedent(code), unzipped], capture_output=True,
+                         text=True, timeout=300, env={**os.environ, "PYTHONPATH": root}, cwd=root)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert run.stdout.strip() == "2 1 True"
