@@ -205,6 +205,28 @@ def test_a_fixed_parameter_is_refused_after_initialization(unzipped: str) -> Non
     inst.close()
 
 
+def test_restoring_a_state_of_initialization_mode_keeps_the_parameters_fixed(unzipped: str) -> None:
+    # before: the restored state's life-cycle mode made depth settable again (issue 14, item 11)
+    md = read_model_description(unzipped)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="GranularLayer",
+                    instanceName="restore")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    early = fmu.getFMUstate()
+    fmu.exitInitializationMode()
+    fmu.setFMUstate(early)
+    fmu.setReal([vr["depth"]], [0.05])
+    assert fmu.getReal([vr["depth"]]) == [0.01]
+    fmu.setReal([vr["slope"]], [27.0])
+    fmu.doStep(0.0, 0.01)  # the restored (not yet initialized) layer starts from rest
+    assert fmu.getReal([vr["surface_velocity"]])[0] > 0.0
+    fmu.freeFMUstate(early)
+    fmu.terminate()
+    fmu.freeInstance()
+
+
 def test_two_instances_with_different_depths_are_independent(unzipped: str) -> None:
     """Interleaved steps of a 1 cm and a 2 cm layer: each equals the engine run alone."""
     a = Instance(unzipped, "a", slope=26.0, initial="steady")

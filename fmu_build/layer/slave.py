@@ -429,14 +429,16 @@ class GranularLayer(Fmi2Slave):
             restored = {n: values[n] for n in INPUTS + PARAMETERS + OUTPUTS}
             layer = state["layer"]
             layer_state = None if layer is None else self._modules.engine.LayerState.from_dict(layer)
-            mode, error = str(state["mode"]), str(state["error"])
+            error = str(state["error"])
         except Exception as exc:  # noqa: BLE001
             self.log(f"fmi2SetFMUstate: not a state of this FMU ({exc!r}); the state is unchanged",
                      fmi.Fmi2Status.error)
             return
         for name, value in restored.items():
             setattr(self, name, value)
-        self._mode, self._error = mode, error
+        # the life-cycle state is the instance's, not the FMU state's: restoring a state taken in
+        # initialization mode must not make the fixed parameters settable again (FMI 2.0)
+        self._error = error
         problem = self._build_layer()
         if problem:
             self._error = problem
