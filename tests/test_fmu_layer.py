@@ -3,7 +3,11 @@ independent instances, the tilting-plane system."""
 
 from __future__ import annotations
 
+import os
+import shutil
+import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -288,7 +292,6 @@ def test_a_rebuild_is_byte_identical_and_ships_the_guard_and_licenses(fmus: tupl
         assert first.read_bytes() == second.read_bytes(), first.name
     other = build_layer_fmu(GLASS_BEADS, tmp_path / "deeper", depth=0.02)
     assert read_model_description(str(other)).guid != read_model_description(str(fmus[0])).guid
-    import shutil
     import zipfile
 
     names = set(zipfile.ZipFile(fmus[0]).namelist())
@@ -356,12 +359,41 @@ def test_two_threads_instantiating_leave_the_hosts_modules_alone(unzipped: str) 
     assert not any(d in (getattr(m, "__file__", "") or "") for m in now.values())
     print(len(done), len(set(done)), done[0] > 0.0)
     """
-    import os
-    import subprocess
-    import textwrap
-
     root = str(Path(__file__).resolve().parents[1])
     run = subprocess.run([sys.executable, "-c", textwrap.dedent(code), unzipped], capture_output=True,
                          text=True, timeout=300, env={**os.environ, "PYTHONPATH": root}, cwd=root)
     assert run.returncode == 0, run.stderr[-2000:]
     assert run.stdout.strip() == "2 1 True"
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="needs valgrind")
+def test_exit_without_free_instance_has_no_invalid_access_under_valgrind(unzipped: str) -> None:
+    # the guard's exit order (as for the law FMU, issue 14 item 13): before it, the wrapper's
+    # finalizePythonInterpreter read freed memory at the exit of a host that never frees
+    if not Path(unzipped, "binaries", "linux64", "pythonfmu-wrapper.so").is_file():
+        pytest.skip("no guard library (not Linux or no C compiler)")
+    session = """
+import sys
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave
+d = sys.argv[1]
+md = read_model_description(d)
+vr = {x.name: x.valueReference for x in md.modelVariables}
+f = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier="GranularLayer", instanceName="x")
+f.instantiate(loggingOn=True); f.setupExperiment(startTime=0)
+f.enterInitializationMode(); f.exitInitializationMode()
+f.setReal([vr["slope"]], [27.0]); f.doStep(0, 0.01)
+f.setReal([vr["slope"]], [float("nan")])
+try:
+    f.doStep(0.01, 0.01)
+except Exception:
+    pass
+print(f.getReal([vr["surface_velocity"]])[0] > 0.0)
+"""
+    run = subprocess.run(["valgrind", "--error-limit=no", sys.executable, "-c", session, unzipped],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert run.stdout.splitlines()[-1] == "True"  # after the logged discard of the NaN slope
+    assert "finalizePythonInterpreter" not in run.stderr
+    assert "Invalid free" not in run.stderr
