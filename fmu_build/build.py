@@ -19,6 +19,13 @@ The FMU holds (every file listed, nothing else; see :func:`fmu_files`):
 The zip is reproducible: same inputs, byte-identical FMU (sorted entries, fixed time stamps and
 permissions, no generation date). It is written to a temporary file in the target folder and
 renamed over ``GranularRheology.fmu``, so an interrupted build never leaves a broken FMU there.
+
+The machinery serves any pythonfmu FMU of the toolkit (``fmu_build.layer.build`` uses it for
+``GranularLayer.fmu`` and ``SlopeSchedule.fmu``): :func:`import_closure` and :func:`rename_imports`
+make a private package of the modules a slave needs, :func:`pythonfmu_fmu_files` adds the entry
+module, pythonfmu's files, the guard and the licenses, :func:`complete_model_description` writes
+a :class:`Description` into pythonfmu's model description and :func:`build_pythonfmu` puts it all
+in a reproducible zip (:func:`write_fmu`) with a content GUID (:func:`content_guid`).
 """
 
 from __future__ import annotations
