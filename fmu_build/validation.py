@@ -9,7 +9,9 @@ resources, the documentation and the licenses).
 from __future__ import annotations
 
 import zipfile
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from fmu_build import slave
 from fmu_build.build import LAW_MODULES, MODULE_PREFIX, PACKAGE_PREFIX
@@ -17,6 +19,25 @@ from fmu_build.build import LAW_MODULES, MODULE_PREFIX, PACKAGE_PREFIX
 
 def validate(path: str | Path) -> list[str]:
     """Problems found in the FMU at ``path`` (an empty list when there are none)."""
+    return validate_pythonfmu(
+        path, slave.VARIABLES, MODULE_PREFIX, PACKAGE_PREFIX,
+        package_files=["slave.py", *LAW_MODULES], resource_files=[slave.PARAMETER_FILE],
+        other_files=["documentation/index.html", "documentation/externalDependencies.html"],
+    )
+
+
+def validate_pythonfmu(
+    path: str | Path, variables: Sequence[Any], module_prefix: str, package_prefix: str,
+    package_files: Sequence[str], resource_files: Sequence[str], other_files: Sequence[str],
+) -> list[str]:
+    """Problems of a pythonfmu FMU built by :func:`fmu_build.build.build_pythonfmu`.
+
+    FMPy's validation, then: FMI 2.0 co-simulation with the state capabilities, every one of
+    ``variables`` (a slave's ``VARIABLES``) declared as the slave says, and the files: the entry
+    module (``<module_prefix><digest>``, named in ``slavemodule.txt``), ``resource_files``, the
+    private package's ``package_files`` (``<package_prefix><digest>``), ``other_files`` and the
+    licenses.
+    """
     from fmpy import read_model_description
     from fmpy.validation import validate_fmu
 
@@ -33,7 +54,7 @@ def validate(path: str | Path) -> list[str]:
         if not (md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate):
             problems.append("the FMU does not declare canGetAndSetFMUstate and canSerializeFMUstate")
     declared = {v.name: v for v in md.modelVariables}
-    for var in slave.VARIABLES:
+    for var in variables:
         got = declared.get(var.name)
         if got is None:
             problems.append(f"variable {var.name} is missing")
@@ -50,12 +71,11 @@ def validate(path: str | Path) -> list[str]:
     with zipfile.ZipFile(fmu) as zf:
         names = set(zf.namelist())
         entry = zf.read("resources/slavemodule.txt").decode() if "resources/slavemodule.txt" in names else ""
-    package = entry.replace(MODULE_PREFIX, PACKAGE_PREFIX, 1)
-    required = ["resources/slavemodule.txt", f"resources/{entry}.py", f"resources/{slave.PARAMETER_FILE}",
-                f"resources/{package}/slave.py", "documentation/index.html",
-                "documentation/externalDependencies.html", "licenses/LICENSE.txt",
-                "licenses/pythonfmu-LICENSE.txt"]
-    required += [f"resources/{package}/{name}" for name in LAW_MODULES]
+    package = entry.replace(module_prefix, package_prefix, 1)
+    required = ["resources/slavemodule.txt", f"resources/{entry}.py"]
+    required += [f"resources/{name}" for name in resource_files]
+    required += [f"resources/{package}/{name}" for name in package_files]
+    required += [*other_files, "licenses/LICENSE.txt", "licenses/pythonfmu-LICENSE.txt"]
     for name in required:
         if name not in names:
             problems.append(f"{name} is missing from the FMU")
