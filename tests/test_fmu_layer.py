@@ -357,6 +357,8 @@ def test_two_threads_instantiating_leave_the_hosts_modules_alone(unzipped: str) 
     assert now == host, sorted(set(now) ^ set(host))
     assert sys.modules["constitutive.model"] is constitutive.model and sys.modules["continuum"] is continuum
     assert not any(d in (getattr(m, "__file__", "") or "") for m in now.values())
+    engines = [n for n in sys.modules if n.startswith("granular_layer_") and n.endswith(".engine")]
+    assert len(engines) == 1 and sys.modules[engines[0]].__file__.startswith(d), engines
     print(len(done), len(set(done)), done[0] > 0.0)
     """
     root = str(Path(__file__).resolve().parents[1])

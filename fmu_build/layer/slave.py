@@ -51,6 +51,8 @@ from pythonfmu.fmi2slave import Fmi2Slave
 PARAMETER_FILE = "parameters.json"
 SETTINGS_FILE = "layer.json"
 PACKAGES = ("constitutive", "continuum")
+#: The package of this module in the library (in the FMU it is the build's private package).
+LIBRARY_PACKAGE = "fmu_build.layer"
 #: Start value of the slope when the build does not set one [deg].
 START_SLOPE = 25.0
 
@@ -156,10 +158,11 @@ def engine_modules() -> tuple[str, str]:
     build (see :mod:`fmu_build.layer.build`), beside ``engine`` and the renamed copies of
     ``constitutive`` and ``continuum``; imported from the library it uses the library's.
     """
-    here = os.path.dirname(os.path.abspath(__file__))
-    if __package__ and all(os.path.isdir(os.path.join(here, p)) for p in PACKAGES):
+    # decided by the name, not by files next to this one: an FMU's unpack folder may be gone by
+    # the time a later instance reuses the package (FMPy's simulate_fmu removes its own)
+    if __package__ and __package__ != LIBRARY_PACKAGE:
         return f"{__package__}.engine", f"{__package__}.constitutive.params"
-    return "fmu_build.layer.engine", "constitutive.params"
+    return f"{LIBRARY_PACKAGE}.engine", "constitutive.params"
 
 
 def load_engine() -> Engine:
