@@ -29,10 +29,15 @@ def _saturation(y: Float, y0: Float) -> Float:
             return 1.0 / (1.0 + y0 / y) if y0 else 1.0
         except ZeroDivisionError:  # y = 0 < y0
             return 0.0
+    scalar = type(y0) is float or np.ndim(y0) == 0
+    if scalar and y0 == 0.0:
+        return np.ones_like(y, dtype=float)
+    if scalar and isinstance(y, np.ndarray) and y.all():  # no y = 0: nothing to silence
+        return 1.0 / (1.0 + y0 / y)  # y = inf -> 1
     with np.errstate(divide="ignore", invalid="ignore"):
         s = 1.0 / (1.0 + y0 / y)  # y = 0 -> y0/y = inf -> 0; y = inf -> 1
-    if np.ndim(y0) == 0:
-        return np.ones_like(s) if y0 == 0.0 else s
+    if scalar:
+        return s
     return np.where(y0 == 0.0, 1.0, s)
 
 
@@ -123,7 +128,10 @@ def mu_slope_point(
     """
     with np.errstate(invalid="ignore", over="ignore"):
         d_x = (mu2 - mu1) * x0 / (x + x0) ** 2  # -> 0 at x = inf
-        d_wi = np.zeros_like(Wi) if M == 0.0 else mu1 * M / (Wi + M) ** 2  # -> 0 at Wi = inf
+        if M == 0.0:
+            d_wi = 0.0 if type(Wi) is float else np.zeros_like(Wi)
+        else:
+            d_wi = mu1 * M / (Wi + M) ** 2  # -> 0 at Wi = inf
     return d_x, d_wi
 
 

@@ -15,6 +15,12 @@ shape-function gradients at the quadrature points and the quadrature weights ``d
   of degree k couples k + 1 consecutive nodes, so the free-dof matrix has ``k`` sub- and
   super-diagonals, and one Newton step is a banded LU solve (LAPACK ``dgbsv``, whose band storage
   keeps ``k`` extra rows on top for the fill-in of the pivoting).
+
+On a small mesh (the layer's dozen elements) the three per-iterate maps above are linear in their
+input, so they are also stored as dense matrices built from the same arrays (the gradient from
+the dofs, the force and the bands from the quadrature points): one BLAS matrix-vector product
+each instead of an ``einsum`` and a ``bincount``, which on a few dozen numbers cost their call
+overhead only. Above :data:`DENSE_LIMIT` entries the element loop above is used.
 """
 
 from __future__ import annotations
@@ -23,6 +29,9 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.linalg.lapack import dgbsv
 from skfem import Basis
+
+#: Largest number of entries of a dense per-iterate map (see the module docstring).
+DENSE_LIMIT = 200_000
 
 
 class BandedSystem:
@@ -90,15 +99,37 @@ class Assembler:
         self.rows = 3 * self.width + 1  # dgbsv storage: width rows of fill-in, then the band
         self.band_slot = (2 * self.width + pr[inside] - pc[inside]) * self.nfree + pc[inside]
         self.band_size = self.rows * self.nfree
+        self.shape = self.grad.shape[1:]  # (elements, points)
+        points = self.grad[0].size
+        self.dense = max(self.n, self.band_size) * points <= DENSE_LIMIT
+        if self.dense:  # the columns of the linear maps: unit inputs through the element loop
+            unit_u, unit_c = np.eye(self.n), np.eye(points).reshape((points, *self.shape))
+            self._gradient_map = np.stack([self._gradient(e).ravel() for e in unit_u], axis=1)
+            self._vector_map = np.stack([self._vector(c) for c in unit_c], axis=1)
+            self._band_map = np.stack([self._bands(c) for c in unit_c], axis=1)
+
+    def _gradient(self, u: np.ndarray) -> np.ndarray:
+        return np.einsum("le,leq->eq", u[self.dofs], self.grad)
+
+    def _vector(self, tau: np.ndarray) -> np.ndarray:
+        local = np.einsum("eq,leq->le", tau, self.wgrad)
+        return np.bincount(self.dofs.ravel(), local.ravel(), minlength=self.n)
+
+    def _bands(self, coefficient: np.ndarray) -> np.ndarray:
+        local = self.element_matrices(coefficient)[self.band_mask]
+        return np.bincount(self.band_slot, local, minlength=self.band_size)
 
     def gradient(self, u: np.ndarray) -> np.ndarray:
         """``du/dx`` at the quadrature points, shape (elements, points)."""
-        return np.einsum("le,leq->eq", u[self.dofs], self.grad)
+        if self.dense:
+            return (self._gradient_map @ u).reshape(self.shape)
+        return self._gradient(u)
 
     def vector(self, tau: np.ndarray) -> np.ndarray:
         """``int tau dphi_i/dx`` for every dof (the :func:`continuum.forms.internal_stress` vector)."""
-        local = np.einsum("eq,leq->le", tau, self.wgrad)
-        return np.bincount(self.dofs.ravel(), local.ravel(), minlength=self.n)
+        if self.dense:
+            return self._vector_map @ tau.ravel()
+        return self._vector(tau)
 
     def element_matrices(self, coefficient: np.ndarray) -> np.ndarray:
         """``sum_q c dphi_i/dx dphi_j/dx dx`` for every element, flattened like the pattern."""
@@ -120,9 +151,10 @@ class Assembler:
 
     def banded(self, coefficient: np.ndarray, extra: np.ndarray | None = None) -> BandedSystem:
         """The free-dof block of :meth:`matrix` (plus ``extra`` bands, e.g. ``c M``), banded."""
-        local = self.element_matrices(coefficient)[self.band_mask]
-        bands = np.bincount(self.band_slot, local, minlength=self.band_size)
-        bands = bands.reshape(self.rows, self.nfree)
+        if self.dense:
+            bands = (self._band_map @ coefficient.ravel()).reshape(self.rows, self.nfree)
+        else:
+            bands = self._bands(coefficient).reshape(self.rows, self.nfree)
         if extra is not None:
             bands += extra
         return BandedSystem(bands, self.width, self.rank)

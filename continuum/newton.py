@@ -10,6 +10,7 @@ that a Newton that stalls is never mistaken for a solution.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -20,7 +21,7 @@ from scipy.sparse.linalg import spsolve
 from constitutive.errors import ConvergenceError
 from continuum.assembly import BandedSystem
 
-__all__ = ["ConvergenceError", "NewtonReport", "NewtonSettings", "solve"]
+__all__ = ["ConvergenceError", "NewtonReport", "NewtonSettings", "solve", "vector_norm"]
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,11 @@ class NewtonReport:
     smallest_damping: float
 
 
+def vector_norm(r: np.ndarray) -> float:
+    """``np.linalg.norm`` of a real vector (the same ``sqrt(r . r)``) without its overhead."""
+    return math.sqrt(float(r @ r))
+
+
 def solve(
     residual: Callable[[np.ndarray], np.ndarray],
     jacobian: Callable[[np.ndarray], sp.spmatrix | BandedSystem],
@@ -61,21 +67,23 @@ def solve(
     residual_scale: float,
     u_scale: float,
     settings: NewtonSettings = NewtonSettings(),
+    r0: np.ndarray | None = None,
 ) -> tuple[np.ndarray, NewtonReport]:
     """Solve ``R(u) = 0`` on the ``free`` dofs from ``u0`` (the other dofs keep their values).
 
     ``jacobian(u)`` returns either a sparse matrix on all dofs or a
-    :class:`~continuum.assembly.BandedSystem` on the free dofs. Raises :class:`ConvergenceError`
+    :class:`~continuum.assembly.BandedSystem` on the free dofs. ``r0``, when given, is
+    ``residual(u0)[free]`` already known to the caller. Raises :class:`ConvergenceError`
     when the iteration fails; returns ``(u, report)``.
     """
     u = np.array(u0, dtype=float)
-    r = residual(u)[free]
-    norm = float(np.linalg.norm(r))
+    r = residual(u)[free] if r0 is None else r0
+    norm = vector_norm(r)
     smallest = 1.0
     target = settings.rtol * residual_scale
     floor = settings.floor_rtol * residual_scale
     for it in range(1, settings.max_iterations + 1):
-        step_tol = settings.step_rtol * max(u_scale, float(np.max(np.abs(u))) if u.size else 0.0)
+        step_tol = settings.step_rtol * max(u_scale, float(np.abs(u).max()) if u.size else 0.0)
         if not np.isfinite(norm):
             raise ConvergenceError(f"Newton: the residual is not finite at iteration {it - 1}")
         K = jacobian(u)
@@ -83,9 +91,9 @@ def solve(
             du = K.solve(-r)
         else:
             du = spsolve(K[free][:, free].tocsc(), -r)
-        if not np.all(np.isfinite(du)):
+        if not np.isfinite(du).all():
             raise ConvergenceError(f"Newton: singular Jacobian at iteration {it}")
-        full_step = float(np.max(np.abs(du))) if du.size else 0.0
+        full_step = float(np.abs(du).max()) if du.size else 0.0
         if full_step <= step_tol and norm <= floor:
             u[free] += du
             return u, NewtonReport(it, norm, smallest)
@@ -94,7 +102,7 @@ def solve(
             trial = u.copy()
             trial[free] += alpha * du
             r_trial = residual(trial)[free]
-            n_trial = float(np.linalg.norm(r_trial))
+            n_trial = vector_norm(r_trial)
             if np.isfinite(n_trial) and n_trial <= (1.0 - settings.armijo * alpha) * norm:
                 break
             alpha *= 0.5

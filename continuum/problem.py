@@ -15,7 +15,7 @@ import scipy.sparse as sp
 from skfem import Basis, ElementLineP1, ElementLineP2, MeshLine
 
 from continuum import forms
-from continuum.assembly import Assembler, BandedSystem
+from continuum.assembly import DENSE_LIMIT, Assembler, BandedSystem
 from continuum.stress import FlowStress
 
 
@@ -47,7 +47,7 @@ class FlowProblem:
     _last: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     #: cache entries that do not depend on the driving (body force, pressure)
-    _GEOMETRIC = ("M", "free", "wts", "bstart", "bend", "asm", "Mb")
+    _GEOMETRIC = ("M", "Md", "free", "wts", "bstart", "bend", "asm", "Mb")
 
     def with_driving(
         self, body_force: float, pressure: Callable[[np.ndarray], np.ndarray]
@@ -91,6 +91,14 @@ class FlowProblem:
         return self._cache["Mb"]
 
     @property
+    def mass_operator(self) -> np.ndarray | sp.csr_matrix:
+        """:attr:`mass` for products ``M @ v``: dense on a small mesh (one BLAS call), else CSR."""
+        if "Md" not in self._cache:
+            dense = self.basis.N ** 2 <= DENSE_LIMIT
+            self._cache["Md"] = self.mass.toarray() if dense else self.mass
+        return self._cache["Md"]
+
+    @property
     def mass(self) -> sp.csr_matrix:
         """The inertia matrix (:func:`continuum.forms.inertia`)."""
         if "M" not in self._cache:
@@ -130,12 +138,14 @@ class FlowProblem:
 
     def _evaluate(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(tau, dtau, x)`` at the quadrature points for the velocity ``u`` (cached once)."""
-        last = self._last
-        if last and np.array_equal(last[0], u):
+        last, key = self._last, np.asarray(u, dtype=float).tobytes()  # exact: same bits
+        if last and last[0] == key:
             return last[1]
-        out = self.stress.evaluate(self.shear_rate(u), self.quadrature_pressure,
-                                   self.quadrature_short_time)
-        last[:] = [np.array(u, dtype=float), out]
+        if "finite" not in self._cache:
+            self._cache["finite"] = bool(np.isfinite(self.quadrature_short_time).all())
+        evaluate = self.stress.evaluate_finite if self._cache["finite"] else self.stress.evaluate
+        out = evaluate(self.shear_rate(u), self.quadrature_pressure, self.quadrature_short_time)
+        last[:] = [key, out]
         return out
 
     def internal_force(self, u: np.ndarray) -> np.ndarray:

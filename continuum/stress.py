@@ -24,6 +24,7 @@ A law without a yield stress (``Gamma > 0`` and ``M > 0``) has ``mu -> 0`` linea
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,14 +122,22 @@ class FlowStress:
         ts = self.short_time(pressure) if short_time is None else short_time
         if not np.isfinite(ts).all():
             return self._evaluate_guarded(g, pressure, ts)
+        return self.evaluate_finite(g, pressure, ts)
+
+    def evaluate_finite(
+        self, g: np.ndarray, pressure: np.ndarray, ts: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`evaluate` of float arrays where every ``t_s`` is known to be finite (the
+        per-iterate path of a problem that checked its pressure once)."""
         p = self.params
+        gamma, constants = p.Gamma, (p.mu1, p.mu2, p.x0, p.M)
         a = np.abs(g)
         x = a * ts
-        wi = a / p.Gamma if p.Gamma > 0.0 else np.full_like(a, np.inf)
-        mu = laws.mu_point(x, wi, p.mu1, p.mu2, p.x0, p.M)  # x, wi >= 0 by construction
-        d_x, d_wi = laws.mu_slope_point(x, wi, p.mu1, p.mu2, p.x0, p.M)  # x, wi >= 0 here
-        slope = d_x * ts + d_wi / p.Gamma if p.Gamma > 0.0 else d_x * ts
-        if not self.regularized:
+        wi = a / gamma if gamma > 0.0 else math.inf  # a float: mu_point's Wi = inf limit
+        mu = laws.mu_point(x, wi, *constants)  # x, wi >= 0 by construction
+        d_x, d_wi = laws.mu_slope_point(x, wi, *constants)  # x, wi >= 0 here
+        slope = d_x * ts + d_wi / gamma if gamma > 0.0 else d_x * ts
+        if not p.has_yield_stress:  # self.regularized
             return mu * pressure * np.sign(g), pressure * slope, x
         d = self.regularization
         root = np.hypot(x, d)

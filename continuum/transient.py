@@ -194,7 +194,7 @@ class Stepper:
         ``max_halvings`` halvings.
         """
         s, problem = self.stepping, self.problem
-        M, F, free = problem.mass, problem.load, problem.free
+        M, F, free = problem.mass_operator, problem.load, problem.free
         u, u_prev, dt_prev, t = state.u, state.u_prev, state.dt_prev, state.t
         remaining = t_end - t
         step = min(state.dt, MAX_STEP_RATIO * dt_prev) if u_prev is not None else state.dt
@@ -211,7 +211,7 @@ class Stepper:
             else:
                 c0, c1, c2 = 1.0, -1.0, 0.0
             history = c1 * u + (c2 * u_prev if c2 else 0.0)
-            inertia_scale = self._scale + float(np.linalg.norm((M @ u)[free])) * c0 / step
+            inertia_scale = self._scale + newton.vector_norm((M @ u)[free]) * c0 / step
 
             def residual(v: np.ndarray, c0=c0, history=history, step=step) -> np.ndarray:
                 return M @ (c0 * v + history) / step + problem.internal_force(v) - F
@@ -220,15 +220,17 @@ class Stepper:
                 return problem.jacobian(v, c0 / step)
 
             try:
-                guess = u.copy()
+                guess, r0 = u.copy(), None
                 if u_prev is not None:  # the extrapolation, unless the last state is closer
                     ahead = u + (u - u_prev) * (step / dt_prev)
                     ahead[problem.fixed] = 0.0
-                    r_here = float(np.linalg.norm(residual(guess)[free]))
-                    if float(np.linalg.norm(residual(ahead)[free])) <= r_here:
-                        guess = ahead
+                    r0 = residual(guess)[free]
+                    r_ahead = residual(ahead)[free]
+                    if newton.vector_norm(r_ahead) <= newton.vector_norm(r0):
+                        guess, r0 = ahead, r_ahead
                 u_new, report = newton.solve(
-                    residual, jacobian, guess, free, inertia_scale, self.velocity_scale, self.settings
+                    residual, jacobian, guess, free, inertia_scale, self.velocity_scale,
+                    self.settings, r0,
                 )
                 break
             except newton.ConvergenceError:
