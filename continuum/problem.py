@@ -155,6 +155,11 @@ class FlowProblem:
     def _dtau(self, u: np.ndarray) -> np.ndarray:
         return self._evaluate(u)[1]
 
+    def quadrature_tangent(self, u: np.ndarray) -> np.ndarray:
+        """``d tau/d gdot`` [Pa s] at the quadrature points for the velocity ``u`` (elements,
+        points): :meth:`continuum.stress.FlowStress.tangent` of :meth:`shear_rate`, cached."""
+        return self._evaluate(u)[1]
+
     def tangent(self, u: np.ndarray) -> sp.csr_matrix:
         """The stress tangent (:func:`continuum.forms.stress_tangent`) at velocity ``u``."""
         return self.assembler.matrix(self._dtau(u))

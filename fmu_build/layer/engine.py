@@ -222,6 +222,8 @@ class Layer:
     # -- the problem at a slope -------------------------------------------------------------
     def stepper(self, slope_deg: float) -> Stepper:
         """The stepper of the problem at ``slope_deg`` (the same mesh; ``ValueError`` if bad)."""
+        if type(slope_deg) is float and slope_deg == self._slope:  # held slope: checked before
+            return self._stepper
         slope_deg = check_slope(slope_deg)
         if slope_deg != self._slope:
             problem = inc.with_slope(self._stepper.problem, slope_deg, self.settings.gravity)
@@ -260,9 +262,9 @@ class Layer:
         a = problem.mean(np.asarray(st.acceleration))
         # the friction's stiffness where the layer is most loaded: the quadrature point nearest the base
         k = self._base_point(problem)
-        rate = np.asarray(problem.shear_rate(np.asarray(st.u))).ravel()[k:k + 1]
-        pressure = np.asarray(problem.quadrature_pressure).ravel()[k:k + 1]
-        resistance = float(problem.stress.tangent(rate, pressure)[0] * abs(rate[0]))
+        u = np.asarray(st.u)
+        rate = float(problem.shear_rate(u).ravel()[k])
+        resistance = float(problem.quadrature_tangent(u).ravel()[k]) * abs(rate)
         return LayerOutputs(
             surface_velocity=base.surface_velocity, mean_velocity=base.mean_velocity, flux=base.flux,
             basal_shear_stress=base.basal_shear_stress, max_inertial_number=base.max_inertial_number,
@@ -344,8 +346,8 @@ class Layer:
         else:
             pred = u0 + d1 * h
             const = 0.5
-        size = self.settings.velocity_scale + float(np.max(np.abs(u_new)))
-        return const * float(np.max(np.abs(u_new - pred))) / (self.settings.tolerance * size)
+        size = self.settings.velocity_scale + float(np.abs(u_new).max())
+        return const * float(np.abs(u_new - pred).max()) / (self.settings.tolerance * size)
 
 
 __all__ = [
