@@ -32,7 +32,7 @@ def _saturation(y: Float, y0: Float) -> Float:
     scalar = type(y0) is float or np.ndim(y0) == 0
     if scalar and y0 == 0.0:
         return np.ones_like(y, dtype=float)
-    if scalar and isinstance(y, np.ndarray) and y.all():  # no y = 0: nothing to silence
+    if scalar and isinstance(y, np.ndarray) and np.count_nonzero(y) == y.size:  # no y = 0: no warning
         return 1.0 / (1.0 + y0 / y)  # y = inf -> 1
     with np.errstate(divide="ignore", invalid="ignore"):
         s = 1.0 / (1.0 + y0 / y)  # y = 0 -> y0/y = inf -> 0; y = inf -> 1

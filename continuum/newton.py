@@ -84,16 +84,16 @@ def solve(
     floor = settings.floor_rtol * residual_scale
     for it in range(1, settings.max_iterations + 1):
         step_tol = settings.step_rtol * max(u_scale, float(np.abs(u).max()) if u.size else 0.0)
-        if not np.isfinite(norm):
+        if not math.isfinite(norm):
             raise ConvergenceError(f"Newton: the residual is not finite at iteration {it - 1}")
         K = jacobian(u)
         if hasattr(K, "solve"):  # a linear system on the free dofs (continuum.assembly)
             du = K.solve(-r)
         else:
             du = spsolve(K[free][:, free].tocsc(), -r)
-        if not np.isfinite(du).all():
+        full_step = float(np.abs(du).max()) if du.size else 0.0  # NaN or inf if any is
+        if not math.isfinite(full_step):
             raise ConvergenceError(f"Newton: singular Jacobian at iteration {it}")
-        full_step = float(np.abs(du).max()) if du.size else 0.0
         if full_step <= step_tol and norm <= floor:
             u[free] += du
             return u, NewtonReport(it, norm, smallest)
@@ -103,7 +103,7 @@ def solve(
             trial[free] += alpha * du
             r_trial = residual(trial)[free]
             n_trial = vector_norm(r_trial)
-            if np.isfinite(n_trial) and n_trial <= (1.0 - settings.armijo * alpha) * norm:
+            if math.isfinite(n_trial) and n_trial <= (1.0 - settings.armijo * alpha) * norm:
                 break
             alpha *= 0.5
             if alpha < settings.min_damping:

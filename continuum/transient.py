@@ -212,9 +212,11 @@ class Stepper:
                 c0, c1, c2 = 1.0, -1.0, 0.0
             history = c1 * u + (c2 * u_prev if c2 else 0.0)
             inertia_scale = self._scale + newton.vector_norm((M @ u)[free]) * c0 / step
+            # M (c0 v + history)/step - F = (c0/step) M v + constant: one product per residual
+            inertia, constant = M * (c0 / step), M @ history / step - F
 
-            def residual(v: np.ndarray, c0=c0, history=history, step=step) -> np.ndarray:
-                return M @ (c0 * v + history) / step + problem.internal_force(v) - F
+            def residual(v: np.ndarray, inertia=inertia, constant=constant) -> np.ndarray:
+                return inertia @ v + problem.internal_force(v) + constant
 
             def jacobian(v: np.ndarray, c0=c0, step=step):
                 return problem.jacobian(v, c0 / step)
