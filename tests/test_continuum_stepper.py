@@ -96,13 +96,19 @@ def test_layer_outputs_obey_the_depth_integrated_momentum_balance():
     assert out.max_inertial_number > 0.0
 
 
+@pytest.mark.parametrize("dense", [True, False])
 @pytest.mark.parametrize("order, grading", [(1, 1.0), (2, None), (2, 3.0)])
-def test_fast_assembly_equals_scikit_fem_asm(order, grading):
-    # The precomputed scatter of continuum.assembly against skfem's asm of the same forms.
-    from continuum import forms
+def test_fast_assembly_equals_scikit_fem_asm(order, grading, dense, monkeypatch):
+    # The precomputed scatter of continuum.assembly against skfem's asm of the same forms, both
+    # as the dense maps of a small mesh and as the element loop of a large one.
+    from continuum import assembly, forms
+
+    if not dense:
+        monkeypatch.setattr(assembly, "DENSE_LIMIT", 0)
 
     problem = inc.incline_problem(GLASS_BEADS.replace(Gamma=20.0, M=1.0), 25.0, H,
                                   Discretization(9, order, grading))
+    assert problem.assembler.dense is dense
     b = problem.basis
     u = inc.flowing_state(GLASS_BEADS, H)(b.doflocs[0])
     g = b.interpolate(u).grad[0]
