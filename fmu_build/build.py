@@ -273,21 +273,36 @@ def compile_guard() -> bytes | None:
         return (Path(tmp) / "guard.so").read_bytes()
 
 
+def installed_pythonfmu() -> Path:
+    """The folder of the installed pythonfmu package (its wrappers are under ``resources/``).
+
+    Found through the distribution's metadata, not ``sys.modules``: an FMU run earlier in this
+    process imports pythonfmu from its own, temporary, unpack folder.
+    """
+    from importlib import metadata
+
+    try:
+        return Path(str(metadata.distribution("pythonfmu").locate_file("pythonfmu")))
+    except metadata.PackageNotFoundError:
+        raise ValueError("building a pythonfmu FMU needs pythonfmu (pip install pythonfmu)") from None
+
+
 def pythonfmu_files(model_identifier: str, guard: bool | None) -> dict[str, bytes]:
     """pythonfmu's Python package (the slave's base class) and its native wrappers (+ the guard).
 
     The wrappers are named ``binaries/<platform>/<model_identifier>.<ext>``; on Linux the guard
     (:func:`compile_guard`) takes the wrapper's name and the wrapper becomes :data:`GUARD_WRAPPER`.
     """
-    import pythonfmu
-
-    here = Path(pythonfmu.__file__).parent
+    here = installed_pythonfmu()
     files = {f"resources/pythonfmu/{p.name}": p.read_bytes() for p in sorted(here.glob("*.py"))}
     binaries = here / "resources" / "binaries"
     for lib in sorted(binaries.rglob("*")):
         if lib.suffix in (".so", ".dll", ".dylib"):
             platform = lib.relative_to(binaries).parent.as_posix()
             files[f"binaries/{platform}/{model_identifier}{lib.suffix}"] = lib.read_bytes()
+    if not any(name.startswith("binaries/") for name in files):
+        raise ValueError(f"pythonfmu's native wrappers are missing from {str(binaries)!r}: "
+                         "reinstall pythonfmu (pip install --force-reinstall pythonfmu)")
     linux = f"binaries/linux64/{model_identifier}.so"
     if guard is not False and linux in files:
         compiled = compile_guard()

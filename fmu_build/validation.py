@@ -8,6 +8,7 @@ resources, the documentation and the licenses).
 
 from __future__ import annotations
 
+import sys
 import zipfile
 from collections.abc import Sequence
 from pathlib import Path
@@ -24,6 +25,16 @@ def validate(path: str | Path) -> list[str]:
         package_files=["slave.py", *LAW_MODULES], resource_files=[slave.PARAMETER_FILE],
         other_files=["documentation/index.html", "documentation/externalDependencies.html"],
     )
+
+
+def host_binary(model_identifier: str) -> str:
+    """The FMU entry of this platform's binary, ``binaries/<platform>/<id>.<so|dll|dylib>`` (FMI 2.0)."""
+    machine = "64" if sys.maxsize > 2**32 else "32"
+    if sys.platform.startswith("win"):
+        return f"binaries/win{machine}/{model_identifier}.dll"
+    if sys.platform == "darwin":
+        return f"binaries/darwin{machine}/{model_identifier}.dylib"
+    return f"binaries/linux{machine}/{model_identifier}.so"
 
 
 def validate_pythonfmu(
@@ -76,6 +87,8 @@ def validate_pythonfmu(
     required += [f"resources/{name}" for name in resource_files]
     required += [f"resources/{package}/{name}" for name in package_files]
     required += [*other_files, "licenses/LICENSE.txt", "licenses/pythonfmu-LICENSE.txt"]
+    if md.coSimulation is not None:  # the binary of the platform validating it, at least
+        required.append(host_binary(md.coSimulation.modelIdentifier))
     for name in required:
         if name not in names:
             problems.append(f"{name} is missing from the FMU")

@@ -73,7 +73,10 @@ def output_set(path: str | Path, what: str = "") -> Iterator[Path]:
     """Yield a temporary folder to write into; on success it becomes ``path`` (module docstring)."""
     out = check_output_dir(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.new-"))
+    try:
+        tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.new-"))
+    except OSError as exc:  # name the folder asked for, not the temporary one
+        raise OSError(exc.errno, f"cannot write {str(out)!r}: {exc.strerror}") from None
     os.chmod(tmp, 0o777 & ~umask())  # an ordinary folder, not mkdtemp's private one
     try:
         yield tmp

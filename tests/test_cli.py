@@ -320,3 +320,15 @@ def test_fmu_validate_and_info_of_a_broken_file(tmp_path, capsys):
     _one_line_error(capsys.readouterr().err)
     assert main(["fmu", "info", str(tmp_path / "missing.fmu")]) == OS_ERROR
     _one_line_error(capsys.readouterr().err)
+
+
+def test_fmu_simulate_reports_a_discarded_step_instead_of_a_short_result(tmp_path, capsys):
+    """FMPy ends quietly on fmi2Discard: the CLI must not print the outputs of the last valid step
+    as a result (exit 3, naming the inputs given)."""
+    assert main(["fmu", "build", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    fmu = str(tmp_path / "GranularRheology.fmu")
+    rc = main(["fmu", "simulate", fmu, "--set", "shear_rate=10", "--set", "pressure=-1000", "--output", "mu"])
+    captured = capsys.readouterr()
+    assert rc == 3 and captured.out == ""
+    assert "pressure=-1000" in captured.err and len(captured.err.strip().splitlines()) == 1

@@ -269,3 +269,29 @@ def test_the_guard_stands_in_front_of_pythonfmus_wrapper(fmu: Path, tmp_path: Pa
         assert zf.read("binaries/linux64/GranularRheology.so") == stock_bytes
         assert f"binaries/linux64/{GUARD_WRAPPER}" not in zf.namelist()
     assert validate(plain) == []
+
+
+def test_a_build_after_an_fmu_ran_in_the_process_ships_the_binaries(fmu: Path, tmp_path: Path) -> None:
+    """Running an FMU imports pythonfmu from its unpack folder; a later build must still find the
+    installed pythonfmu's wrappers (before: an FMU with no binaries/, and validation passed)."""
+    script = f"""
+import sys, zipfile
+from fmpy import simulate_fmu
+simulate_fmu({str(fmu)!r}, stop_time=0.02, step_size=0.01)   # pythonfmu now imported from the FMU
+from fmu_build import build_fmu, validate
+path = build_fmu(None, {str(tmp_path)!r})
+names = zipfile.ZipFile(path).namelist()
+assert any(n.startswith("binaries/linux64/") for n in names), names
+assert validate(path) == [], validate(path)
+"""
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+
+
+def test_validation_requires_this_platforms_binary(fmu: Path, tmp_path: Path) -> None:
+    stripped = tmp_path / "GranularRheology.fmu"
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(stripped, "w") as dst:
+        for item in src.infolist():
+            if not item.filename.startswith("binaries/linux64/GranularRheology"):
+                dst.writestr(item, src.read(item.filename))
+    assert any("binaries/linux64/GranularRheology.so" in p for p in validate(stripped))

@@ -243,7 +243,9 @@ def test_two_instances_with_different_depths_are_independent(unzipped: str) -> N
         state = layer.initial_state(26.0)
         for k in range(4):
             state = layer.advance(state, 28.0, 0.02 * (k + 1))
-        assert inst.outputs()["surface_velocity"] == layer.outputs(state).surface_velocity
+        # the FMU's private copy of the same code: equal to round-off (once 1 ulp apart in a full run)
+        assert inst.outputs()["surface_velocity"] == pytest.approx(layer.outputs(state).surface_velocity,
+                                                                   rel=1e-12)
     assert a.outputs()["surface_velocity"] != b.outputs()["surface_velocity"]
     a.close()
     b.close()

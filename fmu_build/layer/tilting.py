@@ -17,8 +17,6 @@ returns the figure's path and the numbers.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -194,7 +192,6 @@ def ssd_structure(case: Case, step_size: float) -> bytes:
 def write_system(folder: str | Path, case: Case, step_size: float = 0.01,
                  fmus: tuple[Path, Path] | None = None) -> SystemFiles:
     """Build (or copy from ``fmus``: layer, schedule) the FMUs into ``folder``; write OSP and SSP files."""
-    import shutil
 
     from fmu_build.layer.build import build_layer_fmu, build_schedule_fmu
 
@@ -206,16 +203,16 @@ def write_system(folder: str | Path, case: Case, step_size: float = 0.01,
         layer, schedule = out / "GranularLayer.fmu", out / "SlopeSchedule.fmu"
         for src, dst in zip(fmus, (layer, schedule), strict=True):
             if Path(src).resolve() != dst.resolve():
-                shutil.copyfile(src, dst)
+                _atomic_write(dst, Path(src).read_bytes())
     osp = _atomic_write(out / OSP_FILE, osp_structure(case, step_size))
     ssd = ssd_structure(case, step_size)
-    fd, tmp = tempfile.mkstemp(dir=out, prefix=SSP_FILE + ".")
-    os.close(fd)
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
-        zf.writestr(SSD_FILE, ssd)
-        zf.write(layer, "resources/GranularLayer.fmu")
-        zf.write(schedule, "resources/SlopeSchedule.fmu")
-    os.replace(tmp, out / SSP_FILE)
+    def write_ssp(fh: Any) -> None:
+        with zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as zf:
+            zf.writestr(SSD_FILE, ssd)
+            zf.write(layer, "resources/GranularLayer.fmu")
+            zf.write(schedule, "resources/SlopeSchedule.fmu")
+
+    atomic_write(out / SSP_FILE, write_ssp, binary=True)
     return SystemFiles(out, layer, schedule, osp, out / SSP_FILE)
 
 

@@ -10,12 +10,13 @@ a token derived from the content.
 from __future__ import annotations
 
 import atexit
-import os
 import shutil
 import tempfile
 import zipfile
 from pathlib import Path
+from typing import IO
 
+from constitutive.atomic import atomic_write
 from constitutive.params import LawParameters, resolve
 from fmu_build.native import codegen
 from fmu_build.native.compile import (
@@ -105,19 +106,15 @@ def _binaries(sources: Path, fmi_version: int, cross: bool | None, work: Path) -
 
 def _write_zip(path: Path, entries: dict[str, bytes]) -> None:
     """Write ``entries`` reproducibly (sorted, fixed times and modes), atomically."""
-    fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+    def write(fh: IO[bytes]) -> None:
+        with zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as zf:
             for name in sorted(entries, key=lambda n: (n != "modelDescription.xml", n)):
                 info = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
                 info.external_attr = 0o644 << 16
                 info.compress_type = zipfile.ZIP_DEFLATED
                 zf.writestr(info, entries[name])
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+
+    atomic_write(path, write, binary=True)
 
 
 def build_native_fmu(

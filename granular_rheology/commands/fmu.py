@@ -197,8 +197,14 @@ def _simulate(args: argparse.Namespace) -> int:
         raise ValueError(
             f"--stop-time and --step-size must be > 0, got {args.stop_time!r} and {args.step_size!r}"
         )
+    # (no Python logger callback here: pythonfmu's in-process wrapper may call it after the run)
     result = simulate_fmu(str(path), start_time=0.0, stop_time=args.stop_time, step_size=args.step_size,
                           start_values=start, output=args.output or None)
+    reached = float(result["time"][-1]) if len(result) else 0.0
+    if reached < args.stop_time - 0.5 * args.step_size:  # FMPy ends quietly on fmi2Discard
+        given = ", ".join(f"{k}={v!r}" for k, v in start.items()) or "the FMU's start values"
+        raise ValueError(f"{path.name} discarded the step at t = {reached:g} s (of {args.stop_time:g} s) "
+                         f"with {given}: an input out of range")
     columns = {name: np.asarray(result[name], dtype=float) for name in result.dtype.names}
     if args.json:
         emit({"fmu": str(path), "start_values": start, **columns})
