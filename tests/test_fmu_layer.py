@@ -401,3 +401,27 @@ print(f.getReal([vr["surface_velocity"]])[0] > 0.0)
     assert run.stdout.splitlines()[-1] == "True"  # after the logged discard of the NaN slope
     assert "finalizePythonInterpreter" not in run.stderr
     assert "Invalid free" not in run.stderr
+
+
+def test_the_fmu_trajectory_under_a_slope_schedule_does_not_depend_on_the_master_step(unzipped: str) -> None:
+    """Issue 11: one slope schedule (25 -> 28 -> 26 deg, changing at multiples of 100 ms, so every
+    master sees the same input under its zero-order hold) with master steps of 1, 10 and 100 ms:
+    the same surface velocity at the common communication points to the solver tolerance (the
+    local error bound of each substep, summed over the ~30 substeps: see test_fmu_layer_engine)."""
+    schedule = (28.0, 28.0, 26.0)  # slope over [0, 0.1), [0.1, 0.2), [0.2, 0.3) s
+    settings = LayerSettings(depth=0.01, initial="steady", tolerance=1e-6)
+    records = {}
+    for h in (0.001, 0.01, 0.1):
+        inst = Instance(unzipped, f"m{h:g}", slope=25.0, initial="steady", tolerance=1e-6)
+        per_block = round(0.1 / h)
+        record = []
+        for slope in schedule:
+            for _ in range(per_block):
+                inst.step(h, slope)
+            record.append(inst.outputs()["surface_velocity"])
+        records[h] = np.array(record)
+        inst.close()
+    assert records[0.1][0] - records[0.1][-1] != 0.0  # the schedule shows in the velocity
+    for h in (0.01, 0.1):
+        np.testing.assert_allclose(records[h], records[0.001], rtol=0,
+                                   atol=25 * settings.tolerance * settings.velocity_scale)
