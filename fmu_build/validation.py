@@ -37,6 +37,25 @@ def host_binary(model_identifier: str) -> str:
     return f"binaries/linux{machine}/{model_identifier}.so"
 
 
+def fmpy_checked(path: str | Path) -> tuple[list[str], Any]:
+    """FMPy's findings for the FMU at ``path`` and, when there are none, its model description.
+
+    ``(problems, None)`` for a missing file or an FMU that FMPy's validation rejects; the
+    toolkit's own checks (:func:`validate_pythonfmu`, ``fmu_build.native.validate_native_fmu``)
+    go on from ``([], model_description)``.
+    """
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+
+    fmu = Path(path)
+    if not fmu.is_file():
+        return [f"no FMU file at {str(fmu)!r}"], None
+    problems = list(validate_fmu(str(fmu)))
+    if problems:
+        return problems, None
+    return [], read_model_description(str(fmu))
+
+
 def validate_pythonfmu(
     path: str | Path, variables: Sequence[Any], module_prefix: str, package_prefix: str,
     package_files: Sequence[str], resource_files: Sequence[str], other_files: Sequence[str],
@@ -49,16 +68,10 @@ def validate_pythonfmu(
     private package's ``package_files`` (``<package_prefix><digest>``), ``other_files`` and the
     licenses.
     """
-    from fmpy import read_model_description
-    from fmpy.validation import validate_fmu
-
-    fmu = Path(path)
-    if not fmu.is_file():
-        return [f"no FMU file at {str(fmu)!r}"]
-    problems = list(validate_fmu(str(fmu)))
-    if problems:
+    problems, md = fmpy_checked(path)
+    if md is None:
         return problems
-    md = read_model_description(str(fmu))
+    fmu = Path(path)
     if md.fmiVersion != "2.0" or md.coSimulation is None:
         problems.append("not an FMI 2.0 co-simulation FMU")
     else:

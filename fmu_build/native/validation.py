@@ -7,22 +7,17 @@ from pathlib import Path
 
 from fmu_build import slave
 from fmu_build.native import codegen
+from fmu_build.validation import fmpy_checked
 
 
 def validate_native_fmu(path: str | Path) -> list[str]:
     """Problems found in the native FMU at ``path`` (an empty list when there are none): FMPy's
     schema and model-structure validation, both interfaces with FMU states, the variable table of
     :data:`fmu_build.slave.VARIABLES`, the C sources and at least one binary."""
-    from fmpy import read_model_description
-    from fmpy.validation import validate_fmu
-
-    fmu = Path(path)
-    if not fmu.is_file():
-        return [f"no FMU file at {str(fmu)!r}"]
-    problems = list(validate_fmu(str(fmu)))
-    if problems:
+    problems, md = fmpy_checked(path)
+    if md is None:
         return problems
-    md = read_model_description(str(fmu))
+    fmu = Path(path)
     version = int(md.fmiVersion[0])
     for kind, interface in (("co-simulation", md.coSimulation), ("model-exchange", md.modelExchange)):
         if interface is None or interface.modelIdentifier != codegen.MODEL_IDENTIFIER:
